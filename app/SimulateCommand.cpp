@@ -1,0 +1,100 @@
+#include "SimulateCommand.hpp"
+
+#include <tbb/global_control.h>
+
+#include <cstdio>
+#include <iomanip>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "Progress.hpp"
+#include "mpscave/sim/Errors.hpp"
+#include "mpscave/sim/ParticleOutput.hpp"
+#include "mpscave/sim/Run.hpp"
+#include "mpscave/sim/Scene.hpp"
+#include "mpscave/sim/Simulation.hpp"
+
+namespace mpscave::app {
+
+int runSimulateCommand(const SimulateOptions& options) {
+  using namespace mpscave::sim;
+  // Everything that can reject the input happens before the output folder exists.
+  const Scene scene = loadScene(options.scene);
+  if (options.until > scene.endTime)
+    throw InputError(options.scene, "/time/end",
+                     "--until " + std::to_string(options.until) + " s is beyond the scene's end time");
+  std::unique_ptr<tbb::global_control> threads;
+  if (options.threads > 0)
+    threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                    static_cast<std::size_t>(options.threads));
+  auto sim = Simulation::create(scene);
+  const double end = options.until >= 0 ? options.until : scene.endTime;
+
+  OutputSeries series(options.out);
+  Progress progress(end, stderr);
+  char header[256];
+  std::snprintf(header, sizeof(header), "%s: %dD, l0 = %g m, %zu fluid + %zu wall + %zu dummy particles, source %s, %s",
+                options.scene.c_str(), scene.dimension, scene.l0, sim->particleCount(ParticleType::Fluid),
+                sim->particleCount(ParticleType::Wall), sim->particleCount(ParticleType::Dummy), toString(scene.source),
+                toString(scene.solver));
+  if (!options.quiet) progress.line(header);
+
+  RunCallbacks callbacks;
+  callbacks.onStep = [&](const StepReport& r, const Simulation& s) {
+    if (options.quiet) return;
+    char detail[128];
+    std::snprintf(detail, sizeof(detail), "dt %.2e s, %d it, res %.1e", r.dt, r.solverIterations, r.solverResidual);
+    progress.update(s.time(), static_cast<long long>(s.stepCount()), detail);
+  };
+  callbacks.onOutput = [&](const Simulation& s, const StepReport& r) { series.write(s.snapshot(), s.diagnostics(), r); };
+
+  nlohmann::json summary = {{"scene", options.scene},
+                            {"dimension", scene.dimension},
+                            {"l0", scene.l0},
+                            {"fluid_particles", sim->particleCount(ParticleType::Fluid)},
+                            {"wall_particles", sim->particleCount(ParticleType::Wall)},
+                            {"dummy_particles", sim->particleCount(ParticleType::Dummy)},
+                            {"pressure_source", toString(scene.source)},
+                            {"density_estimate", toString(scene.densityEstimate)},
+                            {"solver", toString(scene.solver)},
+                            {"tolerance", scene.tolerance}};
+  int code = 0;
+  try {
+    const RunSummary r = runSimulation(*sim, end, callbacks);
+    summary["status"] = "completed";
+    summary["steps"] = r.steps;
+    summary["simulated_seconds"] = r.simulatedTime;
+    summary["wall_seconds"] = r.wallSeconds;
+    summary["simulated_seconds_per_wall_second"] = r.wallSeconds > 0 ? r.simulatedTime / r.wallSeconds : 0.0;
+    summary["outputs"] = r.outputs;
+    summary["mean_solver_iterations"] = r.meanIterations;
+    summary["max_solver_iterations"] = r.maxIterations;
+    summary["neighbour_list_rebuilds"] = r.neighbourRebuilds;
+    summary["isolated_particle_steps"] = r.isolatedParticleSteps;
+    progress.finish();
+    if (!options.quiet) {
+      std::ostringstream s;
+      s << "done: " << r.steps << " steps, " << std::setprecision(3) << r.simulatedTime << " s simulated in "
+        << r.wallSeconds << " s, mean " << r.meanIterations << " solver iterations; output in " << options.out;
+      progress.line(s.str());
+    }
+  } catch (const SimulationFailure& failure) {
+    progress.finish();
+    summary["status"] = "failed";
+    summary["failure"] = {{"message", failure.what()},
+                          {"step", failure.step()},
+                          {"particle", failure.particle()},
+                          {"quantity", failure.quantity()}};
+    summary["outputs"] = series.count();
+    std::fprintf(stderr, "error: %s\n(the outputs written before the failure, %zu of them, are intact in %s)\n",
+                 failure.what(), series.count(), options.out.c_str());
+    code = 4;
+  }
+  PhaseTimes phases = sim->phaseTimes();
+  for (int p = 0; p < PhaseTimes::Count; ++p) summary["phase_seconds"][PhaseTimes::name(p)] = phases.seconds[p];
+  writeFileAtomically(options.out + "/summary.json", summary.dump(2) + "\n");
+  return code;
+}
+
+}  // namespace mpscave::app

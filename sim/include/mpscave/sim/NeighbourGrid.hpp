@@ -1,0 +1,52 @@
+#pragma once
+// Uniform cell grid for neighbour search, built once per step. It also gives the cell order in which
+// the simulation stores its particles, so that neighbours sit close in memory.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "mpscave/sim/Particles.hpp"
+
+namespace mpscave::sim {
+
+/// Neighbour lists in compressed rows: the neighbours of i are indices[offsets[i] .. offsets[i+1]).
+struct NeighbourLists {
+  std::vector<std::uint32_t> offsets;
+  std::vector<std::uint32_t> indices;
+  NeighbourRange of(std::size_t i) const { return {indices.data() + offsets[i], indices.data() + offsets[i + 1]}; }
+};
+
+template <int Dim>
+class NeighbourGrid {
+ public:
+  using Vec = Eigen::Matrix<double, Dim, 1>;
+
+  /// Cells of edge >= cellSize (m) covering [lower, upper]; positions outside are a caller error.
+  NeighbourGrid(const Vec& lower, const Vec& upper, double cellSize);
+
+  bool contains(const Vec& x) const;
+
+  /// Cell-order permutation of the particles: order[k] is the old index of the particle that goes to
+  /// position k. Stable, so that equal runs give equal orders.
+  void computeOrder(const std::vector<Vec>& x, std::vector<std::uint32_t>& order);
+
+  /// Bins the (already cell-ordered) particles and lists, for every particle whose type is in
+  /// `centres`, all other particles closer than `radius` (m). Parallel (TBB).
+  void buildLists(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres, double radius,
+                  NeighbourLists& out);
+
+  double cellSize() const { return cellSize_; }
+
+ private:
+  std::int64_t cellOf(const Vec& x) const;
+  void bin(const std::vector<Vec>& x);
+
+  Vec lower_;
+  double cellSize_;
+  Eigen::Matrix<std::int64_t, Dim, 1> dims_;
+  std::vector<std::uint32_t> cellStart_;  ///< particles of cell c: cellStart_[c] .. cellStart_[c+1]
+  std::vector<std::int64_t> cellOfParticle_;
+};
+
+}  // namespace mpscave::sim

@@ -1,0 +1,167 @@
+#pragma once
+// Particle kinds and the MPS kernel: weight function, lattice constants, and the discrete operators of
+// docs/method.md section 3, written once and used by the simulation and the operator tests alike.
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+namespace mpscave::sim {
+
+enum class ParticleType : std::uint8_t {
+  Fluid = 0,  ///< water
+  Wall = 1,   ///< solid, pressure solved with the fluid
+  Dummy = 2,  ///< solid, completes the number density only
+};
+
+/// Bit mask of particle types an operator sums over.
+using TypeMask = unsigned;
+constexpr TypeMask maskOf(ParticleType t) { return 1u << static_cast<unsigned>(t); }
+constexpr TypeMask kAllTypes = maskOf(ParticleType::Fluid) | maskOf(ParticleType::Wall) | maskOf(ParticleType::Dummy);
+constexpr TypeMask kPressureTypes = maskOf(ParticleType::Fluid) | maskOf(ParticleType::Wall);
+
+/// MPS weight w(r) = re/r - 1 for 0 < r < re (Koshizuka & Oka 1996). Lengths in any one unit.
+inline double weight(double r, double re) { return (r > 0.0 && r < re) ? re / r - 1.0 : 0.0; }
+
+/// Reference values from a particle deep inside the initial regular lattice (never hard-coded).
+struct KernelConstants {
+  double n0Gradient = 0;   ///< n0 with re_gradient (number density, gradient, divergence)
+  double n0Laplacian = 0;  ///< n0 with re_laplacian
+  double lambda = 0;       ///< sum |r|^2 w / sum w with re_laplacian, m^2
+};
+
+/// Lattice sums on the square (2D) or cubic (3D) lattice of spacing l0; radii in metres.
+template <int Dim>
+KernelConstants computeKernelConstants(double l0, double reGradient, double reLaplacian) {
+  KernelConstants k;
+  const int reach = static_cast<int>(std::ceil(std::max(reGradient, reLaplacian) / l0)) + 1;
+  double sumW2 = 0.0;
+  int idx[3] = {-reach, -reach, Dim == 3 ? -reach : 0};
+  const int zEnd = Dim == 3 ? reach : 0;
+  for (idx[0] = -reach; idx[0] <= reach; ++idx[0])
+    for (idx[1] = -reach; idx[1] <= reach; ++idx[1])
+      for (idx[2] = Dim == 3 ? -reach : 0; idx[2] <= zEnd; ++idx[2]) {
+        const double r2 = l0 * l0 * (idx[0] * idx[0] + idx[1] * idx[1] + idx[2] * idx[2]);
+        const double r = std::sqrt(r2);
+        k.n0Gradient += weight(r, reGradient);
+        const double wl = weight(r, reLaplacian);
+        k.n0Laplacian += wl;
+        sumW2 += r2 * wl;
+      }
+  k.lambda = sumW2 / k.n0Laplacian;
+  return k;
+}
+
+/// Neighbours of one particle: indices into the particle arrays (CSR slice, self excluded).
+struct NeighbourRange {
+  const std::uint32_t* first;
+  const std::uint32_t* last;
+  const std::uint32_t* begin() const { return first; }
+  const std::uint32_t* end() const { return last; }
+};
+
+/// The MPS operators at particle i over the neighbours of the types in `mask` (docs/method.md section 3).
+template <int Dim>
+struct Operators {
+  using Vec = Eigen::Matrix<double, Dim, 1>;
+  using Mat = Eigen::Matrix<double, Dim, Dim>;
+
+  /// n_i = sum_j w(|r_ij|).
+  static double numberDensity(std::size_t i, const std::vector<Vec>& x, const std::vector<ParticleType>& type,
+                              NeighbourRange nb, double re, TypeMask mask = kAllTypes) {
+    double n = 0.0;
+    for (std::uint32_t j : nb)
+      if (maskOf(type[j]) & mask) n += weight((x[j] - x[i]).norm(), re);
+    return n;
+  }
+
+  /// <grad phi>_i = (d/n0) sum_j (phi_j - phiRef) r_ij / |r_ij|^2 w; phiRef = phi_i for the plain gradient,
+  /// the neighbourhood minimum for the minimum-pressure gradient.
+  static Vec gradient(std::size_t i, const std::vector<Vec>& x, const std::vector<ParticleType>& type,
+                      const std::vector<double>& phi, double phiRef, NeighbourRange nb, double re, double n0,
+                      TypeMask mask) {
+    Vec g = Vec::Zero();
+    for (std::uint32_t j : nb) {
+      if (!(maskOf(type[j]) & mask)) continue;
+      const Vec r = x[j] - x[i];
+      const double r2 = r.squaredNorm();
+      const double w = weight(std::sqrt(r2), re);
+      if (w > 0.0) g += (phi[j] - phiRef) * r * (w / r2);
+    }
+    return g * (Dim / n0);
+  }
+
+  /// (d/n0) sum_j w r_ij r_ij^T / |r_ij|^2: the identity on a full lattice. Its inverse applied to the
+  /// gradient makes it exact for linear fields in any arrangement (Khayyer & Gotoh 2011).
+  static Mat correctionMatrix(std::size_t i, const std::vector<Vec>& x, const std::vector<ParticleType>& type,
+                              NeighbourRange nb, double re, double n0, TypeMask mask) {
+    Mat m = Mat::Zero();
+    for (std::uint32_t j : nb) {
+      if (!(maskOf(type[j]) & mask)) continue;
+      const Vec r = x[j] - x[i];
+      const double r2 = r.squaredNorm();
+      const double w = weight(std::sqrt(r2), re);
+      if (w > 0.0) m += r * r.transpose() * (w / r2);
+    }
+    return m * (Dim / n0);
+  }
+
+  /// Smallest phi among i and its neighbours in `mask` within re (for the minimum-pressure gradient).
+  static double neighbourhoodMinimum(std::size_t i, const std::vector<Vec>& x, const std::vector<ParticleType>& type,
+                                     const std::vector<double>& phi, NeighbourRange nb, double re, TypeMask mask) {
+    double m = phi[i];
+    const double re2 = re * re;
+    for (std::uint32_t j : nb)
+      if ((maskOf(type[j]) & mask) && (x[j] - x[i]).squaredNorm() < re2) m = std::min(m, phi[j]);
+    return m;
+  }
+
+  /// Velocity gradient tensor G_ij = d v_i / d x_j, MPS estimate (its trace is the MPS divergence).
+  static Mat velocityGradient(std::size_t i, const std::vector<Vec>& x, const std::vector<Vec>& v,
+                              const std::vector<ParticleType>& type, NeighbourRange nb, double re, double n0,
+                              TypeMask mask) {
+    Mat g = Mat::Zero();
+    for (std::uint32_t j : nb) {
+      if (!(maskOf(type[j]) & mask)) continue;
+      const Vec r = x[j] - x[i];
+      const double r2 = r.squaredNorm();
+      const double w = weight(std::sqrt(r2), re);
+      if (w > 0.0) g += (v[j] - v[i]) * r.transpose() * (w / r2);
+    }
+    return g * (Dim / n0);
+  }
+
+  /// <Lap phi>_i = (2d / (lambda n0)) sum_j (phi_j - phi_i) w, for scalar or vector phi.
+  template <class T>
+  static T laplacian(std::size_t i, const std::vector<Vec>& x, const std::vector<ParticleType>& type,
+                     const std::vector<T>& phi, NeighbourRange nb, double re, double n0, double lambda,
+                     TypeMask mask) {
+    T sum = phi[i] - phi[i];
+    for (std::uint32_t j : nb) {
+      if (!(maskOf(type[j]) & mask)) continue;
+      const double w = weight((x[j] - x[i]).norm(), re);
+      if (w > 0.0) sum += (phi[j] - phi[i]) * w;
+    }
+    return sum * (2.0 * Dim / (lambda * n0));
+  }
+
+  /// Offset of the neighbours' centroid from particle i (free-surface test), neighbours within re.
+  static Vec centroidOffset(std::size_t i, const std::vector<Vec>& x, const std::vector<ParticleType>& type,
+                            NeighbourRange nb, double re, TypeMask mask = kAllTypes) {
+    Vec sum = Vec::Zero();
+    int count = 0;
+    const double re2 = re * re;
+    for (std::uint32_t j : nb) {
+      if (!(maskOf(type[j]) & mask)) continue;
+      const Vec r = x[j] - x[i];
+      if (r.squaredNorm() < re2) {
+        sum += r;
+        ++count;
+      }
+    }
+    return count ? Vec(sum / count) : Vec(Vec::Zero());
+  }
+};
+
+}  // namespace mpscave::sim

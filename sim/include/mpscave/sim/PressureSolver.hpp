@@ -1,0 +1,34 @@
+#pragma once
+// The one adapter in front of the linear solvers of the pressure Poisson equation. Only its .cpp files
+// include solver libraries (SuiteSparse's CHOLMOD is confined to CholmodSolver.cpp).
+
+#include <Eigen/SparseCore>
+#include <memory>
+#include <string>
+
+#include "mpscave/sim/Scene.hpp"
+
+namespace mpscave::sim {
+
+using SparseMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
+
+struct SolveReport {
+  int iterations = 0;     ///< CG iterations (0 for a direct solve)
+  double residual = 0.0;  ///< |b - Ax| / |b| reached
+  bool converged = false;
+};
+
+/// Solves A x = b for a symmetric positive definite A. Not thread-safe; one per simulation.
+class PressureSolver {
+ public:
+  virtual ~PressureSolver() = default;
+  /// x holds the warm start on entry and the solution on exit.
+  virtual SolveReport solve(const SparseMatrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x) = 0;
+  virtual std::string name() const = 0;
+};
+
+/// kind iccg: conjugate gradient with an incomplete Cholesky preconditioner, stopping at `tolerance`
+/// relative residual or after maxIterations; kind cholmod: SuiteSparse CHOLMOD's Cholesky factorisation.
+std::unique_ptr<PressureSolver> makePressureSolver(SolverKind kind, double tolerance, int maxIterations);
+
+}  // namespace mpscave::sim

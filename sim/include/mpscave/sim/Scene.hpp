@@ -1,0 +1,102 @@
+#pragma once
+// The scene description: everything a simulation run needs, loaded and validated from a versioned
+// JSON file (see docs/scene-format.md, generated from the one parameter table in SceneSchema.cpp).
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace mpscave::sim {
+
+enum class PressureSource { Derived, Density, Divergence, Mixed };  ///< docs/method.md eq. 37, 34, div, mixed
+enum class DensityEstimate { NumberDensity, Deformation };          ///< Rho* from n*/n0 or from eq. 22
+enum class SolverKind { Iccg, Cholmod };
+enum class TimeStepMode { Fixed, Adaptive };
+enum class NegativePressure { Clamp, Keep };
+enum class GradientScheme { Corrected, Standard };  ///< minimum-pressure gradient with / without corrective matrix
+
+/// Box sides by name. In 2D: left/right = x, bottom/top = y. In 3D: left/right = x, front/back = y,
+/// bottom/top = z (z is up).
+enum class Side { Left, Right, Bottom, Top, Front, Back };
+
+/// Axis-aligned box in metres; in 2D the third component is unused (0).
+struct Box {
+  Eigen::Vector3d min = Eigen::Vector3d::Zero();
+  Eigen::Vector3d max = Eigen::Vector3d::Zero();
+};
+
+struct FluidBox {
+  Box box;
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  ///< initial velocity, m/s
+};
+
+/// A tank: solid walls around `inner`, none on the open sides.
+struct Tank {
+  Box inner;
+  std::vector<Side> open;
+  int wallLayers = 2;   ///< particles whose pressure is solved
+  int dummyLayers = 2;  ///< particles that only complete the number density
+};
+
+struct Scene {
+  std::string file;  ///< where it was loaded from (for messages)
+  int version = 1;
+  std::string description;
+  int dimension = 2;
+  double l0 = 0.0;    ///< particle spacing, m
+  double rho0 = 1000.0;  ///< rest density, kg/m^3
+  double nu = 1e-6;      ///< kinematic viscosity, m^2/s
+  Eigen::Vector3d gravity = Eigen::Vector3d::Zero();  ///< m/s^2
+
+  // Time stepping
+  double endTime = 0.0;         ///< s
+  double outputInterval = 0.0;  ///< s
+  TimeStepMode stepMode = TimeStepMode::Adaptive;
+  double fixedDt = 1e-3;      ///< s, for TimeStepMode::Fixed
+  double courant = 0.2;       ///< dt <= courant * l0 / max speed
+  double maxDt = 1e-3;        ///< s, upper bound of the adaptive step
+  double viscousNumber = 0.2; ///< dt <= viscousNumber * l0^2 / nu
+
+  // Pressure (process 2)
+  PressureSource source = PressureSource::Derived;
+  DensityEstimate densityEstimate = DensityEstimate::NumberDensity;
+  SolverKind solver = SolverKind::Iccg;
+  double tolerance = 1e-6;  ///< relative residual of the pressure solve
+  int maxIterations = 2000;
+  double relaxation = 0.3;        ///< weight of the density deviation in the derived and density sources
+  double gamma = 0.01;            ///< relaxation of the density term in the mixed source
+  double compressibility = 0.0;   ///< alpha, 1/Pa (Ikeda et al. 2001)
+  NegativePressure negativePressure = NegativePressure::Clamp;
+  GradientScheme gradient = GradientScheme::Corrected;
+
+  // Operators and boundary conditions, lengths in units of l0
+  double reGradient = 2.1;
+  double reLaplacian = 3.1;
+  double surfaceBeta = 0.97;
+  double surfaceCentroidOffset = 0.2;
+  double collisionDistance = 0.5;
+  double restitution = 0.2;
+
+  // Geometry
+  std::optional<Tank> tank;
+  std::vector<FluidBox> fluid;
+  std::vector<Box> obstacles;
+  Box domain;  ///< particles leaving it stop the run (default: around the tank and obstacles)
+};
+
+/// Reads and validates a scene file. Throws InputError naming the file, the JSON pointer and what was
+/// expected (unknown key, wrong type, out-of-range value, fluid outside the tank or overlapping a wall).
+Scene loadScene(const std::string& path);
+
+/// Same, from JSON text; `file` names the source in messages.
+Scene parseScene(const std::string& jsonText, const std::string& file);
+
+/// The scene parameter table as Markdown (the documentation is generated from the table the parser uses).
+std::string sceneParameterTable();
+
+const char* toString(PressureSource);
+const char* toString(DensityEstimate);
+const char* toString(SolverKind);
+
+}  // namespace mpscave::sim

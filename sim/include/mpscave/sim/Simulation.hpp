@@ -1,0 +1,65 @@
+#pragma once
+// The MPS simulation (docs/method.md): process 1 (eq. 16-17), process 2 with the selected pressure
+// source, free surface, walls, collision, adaptive time step and failure detection.
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <string>
+
+#include "mpscave/sim/Scene.hpp"
+#include "mpscave/sim/Snapshot.hpp"
+
+namespace mpscave::sim {
+
+/// What one step did.
+struct StepReport {
+  std::int64_t step = 0;
+  double time = 0.0;          ///< s, after the step
+  double dt = 0.0;            ///< s, the step used
+  int solverIterations = 0;
+  double solverResidual = 0.0;
+  std::size_t unknowns = 0;            ///< rows of the pressure system
+  std::size_t surfaceParticles = 0;    ///< Dirichlet (P = 0) particles
+  std::size_t isolatedParticles = 0;   ///< in clusters without a Dirichlet particle: set to P = 0, not solved
+  bool neighbourListRebuilt = false;   ///< particles moved further than the list's skin and it was rebuilt
+};
+
+/// Whole-state figures for the diagnostics file.
+struct Diagnostics {
+  double time = 0.0;
+  std::size_t fluidParticles = 0;
+  double volume = 0.0;  ///< sum over fluid of l0^d n0 / max(n_i, n0), m^3 (m^2 in 2D): shrinks under compression
+  double kineticEnergy = 0.0;  ///< J (J/m in 2D), with particle mass rho0 l0^d
+  double frontX = 0.0;         ///< largest x of a fluid particle plus l0/2, m (the surge front)
+  double maxSpeed = 0.0;       ///< m/s
+};
+
+/// Accumulated wall time per phase, seconds.
+struct PhaseTimes {
+  enum Phase { Neighbours, NumberDensity, Viscosity, Assembly, Solve, Correction, Count };
+  std::array<double, Count> seconds{};
+  static const char* name(int phase);
+};
+
+class Simulation {
+ public:
+  /// Builds the particles of a validated scene. Dimension 2 or 3.
+  static std::unique_ptr<Simulation> create(const Scene& scene);
+  virtual ~Simulation() = default;
+
+  /// Advances one step of the scene's size, shortened (evenly over the steps left) so that the time
+  /// `limit` seconds ahead is landed on exactly. Throws SimulationFailure (the state is then not to be used).
+  virtual StepReport step(double limit = std::numeric_limits<double>::infinity()) = 0;
+
+  virtual double time() const = 0;
+  virtual std::int64_t stepCount() const = 0;
+  virtual std::size_t particleCount(ParticleType type) const = 0;
+  virtual Snapshot snapshot() const = 0;
+  virtual Diagnostics diagnostics() const = 0;
+  virtual const PhaseTimes& phaseTimes() const = 0;
+  virtual const Scene& scene() const = 0;
+};
+
+}  // namespace mpscave::sim

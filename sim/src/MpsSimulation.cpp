@@ -1,0 +1,663 @@
+// The MPS time step (docs/method.md). One code base for Dim = 2 and Dim = 3.
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <Eigen/Dense>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <tuple>
+
+#include "mpscave/sim/Errors.hpp"
+#include "mpscave/sim/NeighbourGrid.hpp"
+#include "mpscave/sim/PressureSolver.hpp"
+#include "mpscave/sim/Simulation.hpp"
+
+namespace mpscave::sim {
+
+const char* PhaseTimes::name(int phase) {
+  static const char* names[] = {"neighbours", "number_density", "viscosity", "assembly", "solve", "correction"};
+  return phase >= 0 && phase < Count ? names[phase] : "?";
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/// Runs f(i) for i in [0, n) in parallel (TBB).
+template <class F>
+void parallelFor(std::size_t n, F&& f, std::size_t grain = 256) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
+  });
+}
+
+/// Largest value of f(i) over [0, n), in parallel.
+template <class F>
+double parallelMax(std::size_t n, F&& f) {
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, n, 1024), 0.0,
+      [&](const tbb::blocked_range<std::size_t>& r, double m) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) m = std::max(m, f(i));
+        return m;
+      },
+      [](double a, double b) { return std::max(a, b); });
+}
+
+class PhaseTimer {
+ public:
+  PhaseTimer(PhaseTimes& t, int phase) : t_(t), phase_(phase), start_(Clock::now()) {}
+  ~PhaseTimer() { t_.seconds[phase_] += std::chrono::duration<double>(Clock::now() - start_).count(); }
+  PhaseTimer(const PhaseTimer&) = delete;
+  PhaseTimer& operator=(const PhaseTimer&) = delete;
+
+ private:
+  PhaseTimes& t_;
+  int phase_;
+  Clock::time_point start_;
+};
+
+template <int Dim>
+class MpsSimulation final : public Simulation {
+ public:
+  using Vec = Eigen::Matrix<double, Dim, 1>;
+  using Mat = Eigen::Matrix<double, Dim, Dim>;
+  using Ops = Operators<Dim>;
+
+  explicit MpsSimulation(const Scene& scene);
+
+  StepReport step(double limit) override;
+  double time() const override { return time_; }
+  std::int64_t stepCount() const override { return step_; }
+  std::size_t particleCount(ParticleType t) const override { return counts_[static_cast<int>(t)]; }
+  Snapshot snapshot() const override;
+  Diagnostics diagnostics() const override;
+  const PhaseTimes& phaseTimes() const override { return times_; }
+  const Scene& scene() const override { return scene_; }
+
+ private:
+  void generateParticles();
+  double chooseTimeStep() const;
+  void sortAndListNeighbours(double dt);
+  void predict(double dt);
+  void collide(double dt);
+  void computeSourceAndSurface(double dt);
+  void removeIsolatedClusters(StepReport& report);
+  void assemble(double dt);
+  void solve(StepReport& report);
+  void correct(double dt);
+  void checkState() const;
+  NeighbourRange neighbours(std::size_t i) const { return nb_.of(i); }
+  [[noreturn]] void fail(std::size_t i, const std::string& quantity, const std::string& detail) const {
+    throw SimulationFailure(step_ + 1, time_, i == kNone ? SimulationFailure::kNoParticle : id_[i], quantity, detail);
+  }
+
+  static constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
+  /// Below this (1 on a full lattice) the neighbourhood is too one-sided to invert the correction.
+  static constexpr double kMinCorrectionDeterminant = 1e-3;
+
+  Scene scene_;
+  double l0_;
+  double reGrad_, reLap_, reMax_;  // m
+  KernelConstants k_;
+  Vec gravity_;
+  Vec domainMin_, domainMax_;
+  std::unique_ptr<NeighbourGrid<Dim>> grid_;
+  NeighbourLists nb_;
+  double listRadius_ = 0.0;
+  std::unique_ptr<PressureSolver> solver_;
+
+  // Particle state, stored in cell order (re-sorted every step).
+  std::vector<Vec> x_, v_;
+  std::vector<double> p_, n_;
+  std::vector<double> rho_;  // density carried by continuity (deformation estimate), kg/m^3
+  std::vector<ParticleType> type_;
+  std::vector<std::uint32_t> id_;
+  std::vector<std::uint8_t> surface_;
+
+  // Work arrays of one step.
+  std::vector<Vec> xStar_, vStar_, dv_;
+  std::vector<double> source_, rhoStar_;
+  std::vector<int> row_;  // unknown index, or -1 for Dirichlet / dummy
+  std::vector<std::uint32_t> rowParticle_;
+  SparseMatrix a_;
+  Eigen::VectorXd b_, solution_;
+  std::vector<std::uint32_t> order_;
+
+  double time_ = 0.0;
+  std::int64_t step_ = 0;
+  std::size_t counts_[3] = {0, 0, 0};
+  PhaseTimes times_;
+};
+
+template <int Dim>
+MpsSimulation<Dim>::MpsSimulation(const Scene& scene) : scene_(scene), l0_(scene.l0) {
+  reGrad_ = scene.reGradient * l0_;
+  reLap_ = scene.reLaplacian * l0_;
+  reMax_ = std::max(reGrad_, reLap_);
+  k_ = computeKernelConstants<Dim>(l0_, reGrad_, reLap_);
+  gravity_ = scene.gravity.head<Dim>();
+  domainMin_ = scene.domain.min.head<Dim>();
+  domainMax_ = scene.domain.max.head<Dim>();
+  // Cells of the largest radius plus the usual skin; a larger list radius scans two cells out.
+  const Vec margin = Vec::Constant(reMax_ + 2 * l0_);
+  grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - margin, domainMax_ + margin, reMax_ + 0.5 * l0_);
+  solver_ = makePressureSolver(scene.solver, scene.tolerance, scene.maxIterations);
+  generateParticles();
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::generateParticles() {
+  // Lattice x = origin + (i + 1/2) l0, anchored at the tank's inner corner (or the first fluid box).
+  const Eigen::Vector3d origin = scene_.tank ? scene_.tank->inner.min : scene_.fluid.front().box.min;
+  using Key = std::tuple<long, long, long>;
+  auto latticeRange = [&](const Box& b, int axis, double grow) {
+    const long lo = static_cast<long>(std::floor((b.min[axis] - grow - origin[axis]) / l0_)) - 1;
+    const long hi = static_cast<long>(std::ceil((b.max[axis] + grow - origin[axis]) / l0_)) + 1;
+    return std::make_pair(lo, hi);
+  };
+  auto forLattice = [&](const Box& b, double grow, auto&& f) {
+    const auto rx = latticeRange(b, 0, grow), ry = latticeRange(b, 1, grow);
+    const auto rz = Dim == 3 ? latticeRange(b, 2, grow) : std::make_pair(0L, 0L);
+    for (long k = rz.first; k <= rz.second; ++k)
+      for (long j = ry.first; j <= ry.second; ++j)
+        for (long i = rx.first; i <= rx.second; ++i) {
+          Eigen::Vector3d p = origin + l0_ * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
+          if (Dim == 2) p[2] = 0.0;
+          f(Key{i, j, k}, p);
+        }
+  };
+  auto inside = [&](const Box& b, const Eigen::Vector3d& p) {
+    for (int a = 0; a < Dim; ++a)
+      if (p[a] < b.min[a] || p[a] >= b.max[a]) return false;
+    return true;
+  };
+
+  std::vector<Vec> fx, fv;
+  for (const auto& f : scene_.fluid)
+    forLattice(f.box, 0.0, [&](const Key&, const Eigen::Vector3d& p) {
+      if (inside(f.box, p)) {
+        fx.push_back(p.head<Dim>());
+        fv.push_back(f.velocity.head<Dim>());
+      }
+    });
+
+  // Solid particles by lattice site; a wall site wins over a dummy site where solids meet.
+  std::map<Key, std::pair<ParticleType, Vec>> solid;
+  auto addSolid = [&](const Key& key, const Eigen::Vector3d& p, ParticleType t) {
+    auto it = solid.find(key);
+    if (it == solid.end())
+      solid.emplace(key, std::make_pair(t, Vec(p.head<Dim>())));
+    else if (t == ParticleType::Wall)
+      it->second.first = t;
+  };
+  if (scene_.tank) {
+    const Tank& t = *scene_.tank;
+    const double thickness = (t.wallLayers + t.dummyLayers) * l0_;
+    auto isOpen = [&](int axis, bool upper) {
+      for (Side s : t.open) {
+        const int a = (s == Side::Left || s == Side::Right) ? 0 : (s == Side::Bottom || s == Side::Top) ? Dim - 1 : 1;
+        const bool u = s == Side::Right || s == Side::Top || s == Side::Back;
+        if (a == axis && u == upper) return true;
+      }
+      return false;
+    };
+    forLattice(t.inner, thickness, [&](const Key& key, const Eigen::Vector3d& p) {
+      double outward = 0.0;
+      for (int a = 0; a < Dim; ++a) {
+        const double below = t.inner.min[a] - p[a], above = p[a] - t.inner.max[a];
+        if ((below > 0 && isOpen(a, false)) || (above > 0 && isOpen(a, true))) return;
+        outward = std::max({outward, below, above});
+      }
+      if (outward <= 0.0) return;
+      const int layer = static_cast<int>(std::ceil(outward / l0_ - 1e-9));
+      if (layer <= t.wallLayers)
+        addSolid(key, p, ParticleType::Wall);
+      else if (layer <= t.wallLayers + t.dummyLayers)
+        addSolid(key, p, ParticleType::Dummy);
+    });
+  }
+  const int wallLayers = scene_.tank ? scene_.tank->wallLayers : 2;
+  const int dummyLayers = scene_.tank ? scene_.tank->dummyLayers : 2;
+  for (const auto& o : scene_.obstacles)
+    forLattice(o, 0.0, [&](const Key& key, const Eigen::Vector3d& p) {
+      if (!inside(o, p)) return;
+      double depth = std::numeric_limits<double>::infinity();
+      for (int a = 0; a < Dim; ++a) depth = std::min({depth, p[a] - o.min[a], o.max[a] - p[a]});
+      const int layer = static_cast<int>(std::ceil(depth / l0_ - 1e-9));
+      if (layer <= wallLayers)
+        addSolid(key, p, ParticleType::Wall);
+      else if (layer <= wallLayers + dummyLayers)
+        addSolid(key, p, ParticleType::Dummy);
+    });
+
+  for (std::size_t i = 0; i < fx.size(); ++i) {
+    x_.push_back(fx[i]);
+    v_.push_back(fv[i]);
+    type_.push_back(ParticleType::Fluid);
+  }
+  for (ParticleType t : {ParticleType::Wall, ParticleType::Dummy})
+    for (const auto& [key, s] : solid)
+      if (s.first == t) {
+        x_.push_back(s.second);
+        v_.push_back(Vec::Zero());
+        type_.push_back(t);
+      }
+  const std::size_t n = x_.size();
+  for (ParticleType t : type_) ++counts_[static_cast<int>(t)];
+  id_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) id_[i] = static_cast<std::uint32_t>(i);
+  p_.assign(n, 0.0);
+  n_.assign(n, 0.0);
+  rho_.assign(n, scene_.rho0);
+  surface_.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (!grid_->contains(x_[i])) fail(i, "position", "initial particle outside the domain");
+}
+
+template <int Dim>
+double MpsSimulation<Dim>::chooseTimeStep() const {
+  if (scene_.stepMode == TimeStepMode::Fixed) return scene_.fixedDt;
+  const double vmax = std::sqrt(parallelMax(x_.size(), [&](std::size_t i) {
+    return type_[i] == ParticleType::Fluid ? v_[i].squaredNorm() : 0.0;
+  }));
+  double dt = scene_.maxDt;
+  if (vmax > 0) dt = std::min(dt, scene_.courant * l0_ / vmax);
+  if (scene_.nu > 0) dt = std::min(dt, scene_.viscousNumber * l0_ * l0_ / scene_.nu);
+  // A particle at rest must not fall more than a Courant fraction of l0 in one step under gravity.
+  const double g = gravity_.norm();
+  if (g > 0) dt = std::min(dt, std::sqrt(2.0 * scene_.courant * l0_ / g));
+  return dt;
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::sortAndListNeighbours(double dt) {
+  PhaseTimer timer(times_, PhaseTimes::Neighbours);
+  // Re-sort all particle arrays into cell order.
+  grid_->computeOrder(x_, order_);
+  auto permute = [&](auto& v) {
+    auto copy = v;
+    for (std::size_t k = 0; k < order_.size(); ++k) v[k] = copy[order_[k]];
+  };
+  permute(x_);
+  permute(v_);
+  permute(p_);
+  permute(rho_);
+  permute(type_);
+  permute(id_);
+  permute(surface_);
+  // The list radius covers the pairs that can come within reach during this step.
+  const double vmax = std::sqrt(parallelMax(x_.size(), [&](std::size_t i) { return v_[i].squaredNorm(); }));
+  const double skin = std::clamp(2.5 * dt * (vmax + dt * gravity_.norm()), 0.05 * l0_, 0.5 * l0_);
+  listRadius_ = reMax_ + skin;
+  grid_->buildLists(x_, type_, kPressureTypes, listRadius_, nb_);
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::predict(double dt) {
+  // Process 1, eq. 16-17: viscosity and gravity, explicit.
+  PhaseTimer timer(times_, PhaseTimes::Viscosity);
+  const std::size_t n = x_.size();
+  xStar_.resize(n);
+  vStar_.resize(n);
+  const double nu = scene_.nu;
+  parallelFor(n, [&](std::size_t i) {
+    if (type_[i] != ParticleType::Fluid) {
+      xStar_[i] = x_[i];
+      vStar_[i] = v_[i];
+      return;
+    }
+    Vec acc = gravity_;
+    if (nu > 0)
+      acc += nu * Ops::template laplacian<Vec>(i, x_, type_, v_, neighbours(i), reLap_, k_.n0Laplacian, k_.lambda,
+                                               kPressureTypes);
+    vStar_[i] = v_[i] + dt * acc;
+    xStar_[i] = x_[i] + dt * vStar_[i];
+  });
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::collide(double dt) {
+  // Approaching relative velocity below the collision distance is removed with restitution e; solids
+  // do not move. Velocity changes come from the pre-collision state (order independent).
+  PhaseTimer timer(times_, PhaseTimes::Viscosity);
+  const double dc2 = std::pow(scene_.collisionDistance * l0_, 2);
+  const double e = scene_.restitution;
+  dv_.assign(x_.size(), Vec::Zero());
+  parallelFor(x_.size(), [&](std::size_t i) {
+    if (type_[i] != ParticleType::Fluid) return;
+    Vec dv = Vec::Zero();
+    for (std::uint32_t j : neighbours(i)) {
+      const Vec r = xStar_[j] - xStar_[i];
+      const double r2 = r.squaredNorm();
+      if (r2 >= dc2 || r2 == 0.0) continue;
+      const Vec unit = r / std::sqrt(r2);
+      const double approach = (vStar_[i] - vStar_[j]).dot(unit);
+      if (approach <= 0.0) continue;
+      const double share = type_[j] == ParticleType::Fluid ? 0.5 : 1.0;
+      dv -= share * (1.0 + e) * approach * unit;
+    }
+    dv_[i] = dv;
+  });
+  parallelFor(x_.size(), [&](std::size_t i) {
+    vStar_[i] += dv_[i];
+    xStar_[i] += dt * dv_[i];
+  });
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
+  PhaseTimer timer(times_, PhaseTimes::NumberDensity);
+  const std::size_t n = x_.size();
+  source_.assign(n, 0.0);
+  rhoStar_.resize(n);
+  const double rho0 = scene_.rho0, n0 = k_.n0Gradient;
+  const double relaxation = scene_.relaxation;
+  const double beta = scene_.surfaceBeta, offsetLimit = scene_.surfaceCentroidOffset * l0_;
+  const bool needGradient =
+      scene_.source != PressureSource::Density || scene_.densityEstimate == DensityEstimate::Deformation;
+  parallelFor(n, [&](std::size_t i) {
+    if (type_[i] == ParticleType::Dummy) {
+      n_[i] = n0;
+      surface_[i] = 0;
+      return;
+    }
+    const NeighbourRange nb = neighbours(i);
+    n_[i] = Ops::numberDensity(i, xStar_, type_, nb, reGrad_);
+    // Free surface: low number density, confirmed for fluid by a one-sided neighbourhood (docs/method.md
+    // section 4). Wall particles sit on a lattice: their number density alone is reliable.
+    surface_[i] = n_[i] < beta * n0 && (type_[i] != ParticleType::Fluid ||
+                                        Ops::centroidOffset(i, xStar_, type_, nb, reGrad_).norm() > offsetLimit);
+    double divergence = 0.0, rhoStar = rho0 * n_[i] / n0;
+    if (needGradient) {
+      const Mat g = Ops::velocityGradient(i, xStar_, vStar_, type_, nb, reGrad_, n0, kPressureTypes);
+      divergence = g.trace();
+      if (scene_.densityEstimate == DensityEstimate::Deformation)
+        rhoStar = rho_[i] / (Mat::Identity() + dt * g).determinant();  // eq. 22, previous step as reference
+    }
+    rhoStar_[i] = rhoStar;
+    switch (scene_.source) {
+      case PressureSource::Derived:  // eq. 37
+        source_[i] = relaxation * (rho0 - rhoStar) * (1.0 / (dt * dt) + divergence / dt);
+        break;
+      case PressureSource::Density:  // eq. 34
+        source_[i] = relaxation * (rho0 - rhoStar) / (dt * dt);
+        break;
+      case PressureSource::Divergence:
+        source_[i] = rho0 / dt * divergence;
+        break;
+      case PressureSource::Mixed:  // Tanaka & Masunaga 2010
+        source_[i] = rho0 / dt * divergence + scene_.gamma * (rho0 - rhoStar) / (dt * dt);
+        break;
+    }
+  });
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::removeIsolatedClusters(StepReport& report) {
+  // A cluster of unknowns with no Dirichlet particle in Laplacian reach makes the matrix singular
+  // (unless alpha > 0): find the clusters reached from Dirichlet-adjacent rows; the rest get P = 0.
+  const std::size_t n = x_.size();
+  row_.assign(n, -1);
+  for (std::size_t i = 0; i < n; ++i)
+    if (type_[i] != ParticleType::Dummy && !surface_[i]) row_[i] = 0;
+  if (scene_.compressibility > 0) return;
+  const double re2 = reLap_ * reLap_;
+  std::vector<std::uint32_t> queue;
+  std::vector<std::uint8_t> reached(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (row_[i] < 0) continue;
+    for (std::uint32_t j : neighbours(i))
+      if (type_[j] != ParticleType::Dummy && row_[j] < 0 && (xStar_[j] - xStar_[i]).squaredNorm() < re2) {
+        reached[i] = 1;
+        queue.push_back(static_cast<std::uint32_t>(i));
+        break;
+      }
+  }
+  for (std::size_t q = 0; q < queue.size(); ++q) {
+    const std::uint32_t i = queue[q];
+    for (std::uint32_t j : neighbours(i))
+      if (row_[j] >= 0 && !reached[j] && (xStar_[j] - xStar_[i]).squaredNorm() < re2) {
+        reached[j] = 1;
+        queue.push_back(j);
+      }
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (row_[i] >= 0 && !reached[i]) {
+      row_[i] = -1;
+      p_[i] = 0.0;
+      ++report.isolatedParticles;
+    }
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::assemble(double dt) {
+  // -Lap P + (rho0 alpha / dt^2) P = -source, rows for the unknowns (fluid and wall, not surface).
+  PhaseTimer timer(times_, PhaseTimes::Assembly);
+  const std::size_t n = x_.size();
+  rowParticle_.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (row_[i] >= 0) {
+      row_[i] = static_cast<int>(rowParticle_.size());
+      rowParticle_.push_back(static_cast<std::uint32_t>(i));
+    }
+  const std::size_t rows = rowParticle_.size();
+  const double c = 2.0 * Dim / (k_.lambda * k_.n0Laplacian);
+  const double diagonalShift = scene_.rho0 * scene_.compressibility / (dt * dt);
+
+  std::vector<int> outer(rows + 1, 0);
+  parallelFor(rows, [&](std::size_t r) {
+    const std::size_t i = rowParticle_[r];
+    int count = 1;
+    for (std::uint32_t j : neighbours(i))
+      if (row_[j] >= 0 && weight((xStar_[j] - xStar_[i]).norm(), reLap_) > 0.0) ++count;
+    outer[r + 1] = count;
+  });
+  for (std::size_t r = 0; r < rows; ++r) outer[r + 1] += outer[r];
+
+  a_.resize(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(rows));
+  a_.resizeNonZeros(outer[rows]);
+  std::copy(outer.begin(), outer.end(), a_.outerIndexPtr());
+  int* inner = a_.innerIndexPtr();
+  double* value = a_.valuePtr();
+  b_.resize(static_cast<Eigen::Index>(rows));
+  solution_.resize(static_cast<Eigen::Index>(rows));
+  parallelFor(rows, [&](std::size_t r) {
+    const std::size_t i = rowParticle_[r];
+    int q = outer[r];
+    int diagonalAt = -1;
+    double diagonal = diagonalShift;
+    // Neighbours come in increasing index order (cell order), so columns stay sorted.
+    for (std::uint32_t j : neighbours(i)) {
+      if (!(maskOf(type_[j]) & kPressureTypes)) continue;
+      const double w = weight((xStar_[j] - xStar_[i]).norm(), reLap_);
+      if (w <= 0.0) continue;
+      diagonal += c * w;
+      if (row_[j] < 0) continue;  // Dirichlet neighbour: P = 0
+      if (diagonalAt < 0 && static_cast<std::size_t>(row_[j]) > r) diagonalAt = q++;
+      inner[q] = row_[j];
+      value[q++] = -c * w;
+    }
+    if (diagonalAt < 0) diagonalAt = q++;
+    inner[diagonalAt] = static_cast<int>(r);
+    value[diagonalAt] = diagonal;
+    b_[static_cast<Eigen::Index>(r)] = -source_[i];
+    solution_[static_cast<Eigen::Index>(r)] = p_[i];  // warm start from the previous pressure
+  });
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::solve(StepReport& report) {
+  PhaseTimer timer(times_, PhaseTimes::Solve);
+  report.unknowns = rowParticle_.size();
+  if (report.unknowns > 0) {
+    const SolveReport s = solver_->solve(a_, b_, solution_);
+    report.solverIterations = s.iterations;
+    report.solverResidual = s.residual;
+    if (!s.converged) {
+      std::ostringstream detail;
+      detail << solver_->name() << " did not converge: relative residual " << s.residual << " after "
+             << s.iterations << " iterations (tolerance " << scene_.tolerance << ", " << report.unknowns
+             << " unknowns); try a smaller time step";
+      fail(kNone, "pressure", detail.str());
+    }
+  }
+  const bool clamp = scene_.negativePressure == NegativePressure::Clamp;
+  for (std::size_t i = 0; i < x_.size(); ++i) {
+    double p = row_[i] >= 0 ? solution_[row_[i]] : 0.0;
+    if (!std::isfinite(p)) fail(i, "pressure", "not finite after the solve");
+    p_[i] = clamp ? std::max(p, 0.0) : p;
+  }
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::correct(double dt) {
+  // V[n+1] = V* - (dt/rho0) grad P with the minimum-pressure gradient; U[n+1] = U* + dt (V[n+1] - V*).
+  PhaseTimer timer(times_, PhaseTimes::Correction);
+  const double scale = dt / scene_.rho0;
+  const bool corrected = scene_.gradient == GradientScheme::Corrected;
+  dv_.assign(x_.size(), Vec::Zero());
+  parallelFor(x_.size(), [&](std::size_t i) {
+    if (type_[i] != ParticleType::Fluid) {
+      x_[i] = xStar_[i];
+      v_[i] = vStar_[i];
+      return;
+    }
+    const NeighbourRange nb = neighbours(i);
+    const double pMin = Ops::neighbourhoodMinimum(i, xStar_, type_, p_, nb, reGrad_, kPressureTypes);
+    Vec grad = Ops::gradient(i, xStar_, type_, p_, pMin, nb, reGrad_, k_.n0Gradient, kPressureTypes);
+    // Corrective matrix (Khayyer & Gotoh 2011) away from the free surface: exact for linear pressure
+    // fields in any particle arrangement, which removes the spurious shear forces that make particles
+    // slide along walls in still water.
+    if (corrected && !surface_[i]) {
+      const Mat c = Ops::correctionMatrix(i, xStar_, type_, nb, reGrad_, k_.n0Gradient, kPressureTypes);
+      if (std::abs(c.determinant()) > kMinCorrectionDeterminant) grad = c.inverse() * grad;
+    }
+    dv_[i] = -scale * grad;
+  });
+  if (scene_.densityEstimate == DensityEstimate::Deformation) {
+    // Carry the density through the correction: Rho[n+1] = Rho* / det(I + dt grad V'), V' = V[n+1] - V*.
+    parallelFor(x_.size(), [&](std::size_t i) {
+      if (type_[i] != ParticleType::Fluid) return;
+      const Mat g = Ops::velocityGradient(i, xStar_, dv_, type_, neighbours(i), reGrad_, k_.n0Gradient, kPressureTypes);
+      rho_[i] = rhoStar_[i] / (Mat::Identity() + dt * g).determinant();
+    });
+  }
+  parallelFor(x_.size(), [&](std::size_t i) {
+    if (type_[i] != ParticleType::Fluid) return;
+    v_[i] = vStar_[i] + dv_[i];
+    x_[i] = xStar_[i] + dt * dv_[i];
+  });
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::checkState() const {
+  for (std::size_t i = 0; i < x_.size(); ++i) {
+    if (type_[i] != ParticleType::Fluid) continue;
+    if (!x_[i].allFinite()) fail(i, "position", "not finite (the step blew up)");
+    if (!v_[i].allFinite()) fail(i, "velocity", "not finite (the step blew up)");
+    for (int a = 0; a < Dim; ++a)
+      if (x_[i][a] < domainMin_[a] || x_[i][a] > domainMax_[a]) {
+        std::ostringstream s;
+        s << "left the domain at " << x_[i].transpose() << " (domain " << domainMin_.transpose() << " to "
+          << domainMax_.transpose() << "); speed " << v_[i].norm() << " m/s";
+        fail(i, "position", s.str());
+      }
+  }
+}
+
+template <int Dim>
+StepReport MpsSimulation<Dim>::step(double limit) {
+  StepReport report;
+  double dt = chooseTimeStep();
+  if (limit < std::numeric_limits<double>::infinity()) dt = limit / std::max(1.0, std::ceil(limit / dt - 1e-6));
+  sortAndListNeighbours(dt);
+  predict(dt);
+  collide(dt);
+  {
+    // The lists hold pairs within listRadius_ at U[n]; rebuild if particles moved further than the skin.
+    const double moved = std::sqrt(parallelMax(x_.size(), [&](std::size_t i) { return (xStar_[i] - x_[i]).squaredNorm(); }));
+    if (reMax_ + 2.0 * moved > listRadius_) {
+      PhaseTimer timer(times_, PhaseTimes::Neighbours);
+      listRadius_ = reMax_ + 2.0 * moved + 0.01 * l0_;
+      grid_->buildLists(x_, type_, kPressureTypes, listRadius_, nb_);
+      report.neighbourListRebuilt = true;
+    }
+  }
+  computeSourceAndSurface(dt);
+  removeIsolatedClusters(report);
+  assemble(dt);
+  solve(report);
+  correct(dt);
+  checkState();
+  time_ += dt;
+  ++step_;
+  report.step = step_;
+  report.time = time_;
+  report.dt = dt;
+  for (std::size_t i = 0; i < x_.size(); ++i) report.surfaceParticles += surface_[i];
+  return report;
+}
+
+template <int Dim>
+Snapshot MpsSimulation<Dim>::snapshot() const {
+  Snapshot s;
+  s.dimension = Dim;
+  s.time = time_;
+  s.step = step_;
+  s.l0 = l0_;
+  const std::size_t n = x_.size();
+  s.positions.assign(n, Eigen::Vector3f::Zero());
+  s.velocities.assign(n, Eigen::Vector3f::Zero());
+  s.types.resize(n);
+  auto& pressure = s.fields["pressure"];
+  auto& density = s.fields["number_density"];
+  auto& surface = s.fields["surface"];
+  pressure.resize(n);
+  density.resize(n);
+  surface.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t k = id_[i];
+    s.positions[k].head<Dim>() = x_[i].template cast<float>();
+    s.velocities[k].head<Dim>() = v_[i].template cast<float>();
+    s.types[k] = type_[i];
+    pressure[k] = static_cast<float>(p_[i]);
+    density[k] = static_cast<float>(n_[i] / k_.n0Gradient);
+    surface[k] = surface_[i];
+  }
+  return s;
+}
+
+template <int Dim>
+Diagnostics MpsSimulation<Dim>::diagnostics() const {
+  Diagnostics d;
+  d.time = time_;
+  d.frontX = -std::numeric_limits<double>::infinity();
+  const double cell = std::pow(l0_, Dim);
+  const double mass = scene_.rho0 * cell;
+  for (std::size_t i = 0; i < x_.size(); ++i) {
+    if (type_[i] != ParticleType::Fluid) continue;
+    ++d.fluidParticles;
+    // Compression shrinks a particle's volume; a thin neighbourhood (free surface) does not grow it.
+    d.volume += cell * k_.n0Gradient / std::max(n_[i], k_.n0Gradient);
+    const double v2 = v_[i].squaredNorm();
+    d.kineticEnergy += 0.5 * mass * v2;
+    d.maxSpeed = std::max(d.maxSpeed, std::sqrt(v2));
+    d.frontX = std::max(d.frontX, x_[i][0] + 0.5 * l0_);
+  }
+  return d;
+}
+
+}  // namespace
+
+std::unique_ptr<Simulation> Simulation::create(const Scene& scene) {
+  if (scene.dimension == 2) return std::make_unique<MpsSimulation<2>>(scene);
+  if (scene.dimension == 3) return std::make_unique<MpsSimulation<3>>(scene);
+  throw std::invalid_argument("Simulation::create: dimension must be 2 or 3");
+}
+
+}  // namespace mpscave::sim

@@ -1,0 +1,114 @@
+#include "mpscave/sim/NeighbourGrid.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <cassert>
+#include <cmath>
+
+namespace mpscave::sim {
+
+template <int Dim>
+NeighbourGrid<Dim>::NeighbourGrid(const Vec& lower, const Vec& upper, double cellSize)
+    : lower_(lower), cellSize_(cellSize) {
+  for (int a = 0; a < Dim; ++a)
+    dims_[a] = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil((upper[a] - lower[a]) / cellSize)) + 1);
+}
+
+template <int Dim>
+bool NeighbourGrid<Dim>::contains(const Vec& x) const {
+  for (int a = 0; a < Dim; ++a) {
+    const double c = (x[a] - lower_[a]) / cellSize_;
+    if (!(c >= 0.0) || !(c < static_cast<double>(dims_[a]))) return false;
+  }
+  return true;
+}
+
+template <int Dim>
+std::int64_t NeighbourGrid<Dim>::cellOf(const Vec& x) const {
+  std::int64_t cell = 0;
+  for (int a = Dim - 1; a >= 0; --a) {
+    const auto c = static_cast<std::int64_t>((x[a] - lower_[a]) / cellSize_);
+    assert(c >= 0 && c < dims_[a] && "NeighbourGrid::cellOf: position outside the grid");
+    cell = cell * dims_[a] + c;
+  }
+  return cell;
+}
+
+template <int Dim>
+void NeighbourGrid<Dim>::bin(const std::vector<Vec>& x) {
+  const std::int64_t cells = dims_.prod();
+  cellOfParticle_.resize(x.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, x.size(), 4096), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) cellOfParticle_[i] = cellOf(x[i]);
+  });
+  cellStart_.assign(static_cast<std::size_t>(cells) + 1, 0);
+  for (std::int64_t c : cellOfParticle_) ++cellStart_[static_cast<std::size_t>(c) + 1];
+  for (std::size_t c = 1; c < cellStart_.size(); ++c) cellStart_[c] += cellStart_[c - 1];
+}
+
+template <int Dim>
+void NeighbourGrid<Dim>::computeOrder(const std::vector<Vec>& x, std::vector<std::uint32_t>& order) {
+  bin(x);
+  // Counting sort by cell (stable).
+  std::vector<std::uint32_t> next(cellStart_.begin(), cellStart_.end() - 1);
+  order.resize(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) order[next[static_cast<std::size_t>(cellOfParticle_[i])]++] = static_cast<std::uint32_t>(i);
+}
+
+template <int Dim>
+void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres,
+                                    double radius, NeighbourLists& out) {
+  bin(x);
+  const double r2 = radius * radius;
+  const int reach = static_cast<int>(std::ceil(radius / cellSize_));
+  const std::size_t n = x.size();
+  out.offsets.assign(n + 1, 0);
+
+  // Visits the candidates of particle i cell by cell; f(j) is called for each j within the radius.
+  auto visit = [&](std::size_t i, auto&& f) {
+    Eigen::Matrix<std::int64_t, Dim, 1> c;
+    for (int a = 0; a < Dim; ++a) c[a] = static_cast<std::int64_t>((x[i][a] - lower_[a]) / cellSize_);
+    Eigen::Matrix<std::int64_t, Dim, 1> lo, hi;
+    for (int a = 0; a < Dim; ++a) {
+      lo[a] = std::max<std::int64_t>(0, c[a] - reach);
+      hi[a] = std::min<std::int64_t>(dims_[a] - 1, c[a] + reach);
+    }
+    // Rows along axis 0 are contiguous in cell order: scan each row's cell range in one sweep.
+    auto row = [&](std::int64_t base) {
+      const std::uint32_t b = cellStart_[static_cast<std::size_t>(base + lo[0])];
+      const std::uint32_t e = cellStart_[static_cast<std::size_t>(base + hi[0] + 1)];
+      for (std::uint32_t j = b; j < e; ++j)
+        if (j != i && (x[j] - x[i]).squaredNorm() < r2) f(j);
+    };
+    if constexpr (Dim == 2) {
+      for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) row(cy * dims_[0]);
+    } else {
+      for (std::int64_t cz = lo[2]; cz <= hi[2]; ++cz)
+        for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) row((cz * dims_[1] + cy) * dims_[0]);
+    }
+  };
+
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      if (!(maskOf(type[i]) & centres)) continue;
+      std::uint32_t count = 0;
+      visit(i, [&](std::uint32_t) { ++count; });
+      out.offsets[i + 1] = count;
+    }
+  });
+  for (std::size_t i = 0; i < n; ++i) out.offsets[i + 1] += out.offsets[i];
+  out.indices.resize(out.offsets[n]);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      if (!(maskOf(type[i]) & centres)) continue;
+      std::uint32_t* dst = out.indices.data() + out.offsets[i];
+      visit(i, [&](std::uint32_t j) { *dst++ = j; });
+    }
+  });
+}
+
+template class NeighbourGrid<2>;
+template class NeighbourGrid<3>;
+
+}  // namespace mpscave::sim

@@ -1,0 +1,540 @@
+// Scene file loading. The parameter table below is the one place a scene parameter is declared:
+// it drives parsing, defaults, validation messages and the generated documentation.
+
+#include "mpscave/sim/Scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "mpscave/sim/Errors.hpp"
+
+namespace mpscave::sim {
+namespace {
+
+using nlohmann::json;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+enum class Kind { Number, Integer, Word, WordList, Vector, Text };
+
+struct Param {
+  const char* key;
+  Kind kind;
+  const char* unit;
+  const char* defaultText;  ///< JSON text of the default; nullptr = required
+  const char* description;
+  double min = -kInf;  ///< numbers: allowed range
+  double max = kInf;
+  bool minExclusive = false;
+  std::vector<std::string> words = {};  ///< Word/WordList: allowed words
+};
+
+struct Section {
+  const char* pointer;  ///< "" for the root, "/time", "/fluid/*" for array elements
+  const char* description;
+  std::vector<Param> params;
+};
+
+const std::vector<std::string> kSides = {"left", "right", "bottom", "top", "front", "back"};
+
+const std::vector<Section>& schema() {
+  static const std::vector<Section> table = {
+      {"",
+       "The scene file's top level.",
+       {
+           {"format", Kind::Word, "", "\"mpscave-scene\"", "File type marker.", -kInf, kInf, false, {"mpscave-scene"}},
+           {"version", Kind::Integer, "", nullptr, "Scene format version; this build reads version 1.", 1, 1},
+           {"description", Kind::Text, "", "\"\"", "What the scene shows, for people."},
+           {"dimension", Kind::Integer, "", nullptr, "2 or 3.", 2, 3},
+           {"l0", Kind::Number, "m", nullptr, "Initial particle spacing.", 0, kInf, true},
+           {"rho0", Kind::Number, "kg/m^3", "1000", "Rest density.", 0, kInf, true},
+           {"nu", Kind::Number, "m^2/s", "1e-6", "Kinematic viscosity.", 0, 1},
+           {"gravity", Kind::Vector, "m/s^2", "null", "Gravity; default 9.81 down the last axis (y in 2D, z in 3D)."},
+           {"time", Kind::Text, "", nullptr, "Section: time stepping (see /time)."},
+           {"pressure", Kind::Text, "", "{}", "Section: pressure solve (see /pressure)."},
+           {"kernel", Kind::Text, "", "{}", "Section: operator radii (see /kernel)."},
+           {"surface", Kind::Text, "", "{}", "Section: free-surface detection (see /surface)."},
+           {"collision", Kind::Text, "", "{}", "Section: collision model (see /collision)."},
+           {"tank", Kind::Text, "", "null", "Section: the tank (see /tank)."},
+           {"fluid", Kind::Text, "", nullptr, "Array of fluid boxes (see /fluid/*)."},
+           {"obstacles", Kind::Text, "", "[]", "Array of solid boxes (see /obstacles/*)."},
+           {"domain", Kind::Text, "", "null", "Section: simulation domain (see /domain)."},
+       }},
+      {"/time",
+       "Time stepping.",
+       {
+           {"end", Kind::Number, "s", nullptr, "Simulated time at which the run ends.", 0, kInf, true},
+           {"output_interval", Kind::Number, "s", "0.02", "Simulated time between outputs.", 0, kInf, true},
+           {"step", Kind::Word, "", "\"adaptive\"", "fixed: dt as given; adaptive: Courant and viscous limits.",
+            -kInf, kInf, false, {"adaptive", "fixed"}},
+           {"dt", Kind::Number, "s", "0.001", "Step for step = fixed.", 0, kInf, true},
+           {"courant", Kind::Number, "", "0.2", "Adaptive: dt <= courant l0 / max speed.", 0, 1, true},
+           {"max_dt", Kind::Number, "s", "0.001", "Adaptive: largest step.", 0, kInf, true},
+           {"viscous_number", Kind::Number, "", "0.2", "Adaptive: dt <= viscous_number l0^2 / nu.", 0, 1, true},
+       }},
+      {"/pressure",
+       "Pressure Poisson equation and its solve (docs/method.md section 2).",
+       {
+           {"source", Kind::Word, "", "\"derived\"",
+            "Source term: derived (eq. 37), density (eq. 34, standard MPS), divergence (rho0/dt div V*), "
+            "mixed (Tanaka-Masunaga).",
+            -kInf, kInf, false, {"derived", "density", "divergence", "mixed"}},
+           {"density", Kind::Word, "", "\"number-density\"",
+            "Intermediate density Rho*: number-density (rho0 n*/n0) or deformation (eq. 22).", -kInf, kInf, false,
+            {"number-density", "deformation"}},
+           {"solver", Kind::Word, "", "\"iccg\"", "iccg (conjugate gradient, incomplete Cholesky) or cholmod (direct).",
+            -kInf, kInf, false, {"iccg", "cholmod"}},
+           {"tolerance", Kind::Number, "", "1e-6", "Relative residual |b - Ax| / |b| the solve must reach.", 0, 0.5,
+            true},
+           {"max_iterations", Kind::Integer, "", "2000", "Iterations before the solve counts as failed.", 1, 1e7},
+           {"relaxation", Kind::Number, "", "0.3",
+            "Derived and density sources: weight of the density deviation (1 = eq. 37 / 34 as written, which "
+            "overshoots and blows up in still water; see README).", 0, 1, true},
+           {"gamma", Kind::Number, "", "0.01", "Mixed source: weight of the density term.", 0, 1},
+           {"compressibility", Kind::Number, "1/Pa", "0", "alpha on the matrix diagonal (Ikeda et al. 2001).", 0, 1e-3},
+           {"gradient", Kind::Word, "", "\"corrected\"",
+            "Pressure gradient: minimum-pressure form, corrected (corrective matrix away from the free surface, "
+            "Khayyer & Gotoh 2011) or standard (Koshizuka & Oka 1996).", -kInf, kInf, false,
+            {"corrected", "standard"}},
+           {"negative", Kind::Word, "", "\"clamp\"", "Negative pressures after the solve: clamp to 0 or keep.", -kInf,
+            kInf, false, {"clamp", "keep"}},
+       }},
+      {"/kernel",
+       "Influence radii of the MPS operators, in units of l0.",
+       {
+           {"re_gradient", Kind::Number, "l0", "2.1", "Number density, gradient and divergence.", 1, 5},
+           {"re_laplacian", Kind::Number, "l0", "3.1", "Laplacian (viscosity and pressure).", 1, 5},
+       }},
+      {"/surface",
+       "Free-surface detection: n* < beta n0 and neighbour centroid offset above the threshold.",
+       {
+           {"beta", Kind::Number, "", "0.97", "Number-density threshold.", 0.5, 1},
+           {"centroid_offset", Kind::Number, "l0", "0.2", "Neighbour-centroid offset threshold.", 0, 2},
+       }},
+      {"/collision",
+       "Collision model: approaching velocity removed below a distance.",
+       {
+           {"distance", Kind::Number, "l0", "0.5", "Collision distance.", 0, 1},
+           {"restitution", Kind::Number, "", "0.2", "Coefficient of restitution.", 0, 1},
+       }},
+      {"/tank",
+       "A box tank; walls of wall particles (pressure solved) backed by dummy particles.",
+       {
+           {"min", Kind::Vector, "m", nullptr, "Inner lower corner."},
+           {"max", Kind::Vector, "m", nullptr, "Inner upper corner."},
+           {"open", Kind::WordList, "", "[\"top\"]", "Sides without a wall.", -kInf, kInf, false, kSides},
+           {"wall_layers", Kind::Integer, "", "2", "Layers of wall particles.", 1, 4},
+           {"dummy_layers", Kind::Integer, "", "2", "Layers of dummy particles behind them.", 0, 6},
+       }},
+      {"/fluid/*",
+       "A box of water particles on the l0 lattice.",
+       {
+           {"min", Kind::Vector, "m", nullptr, "Lower corner."},
+           {"max", Kind::Vector, "m", nullptr, "Upper corner."},
+           {"velocity", Kind::Vector, "m/s", "null", "Initial velocity (default 0)."},
+       }},
+      {"/obstacles/*",
+       "A solid box: wall particles at its surface, dummy particles inside.",
+       {
+           {"min", Kind::Vector, "m", nullptr, "Lower corner."},
+           {"max", Kind::Vector, "m", nullptr, "Upper corner."},
+       }},
+      {"/domain",
+       "Particles leaving this box stop the run. Default: the tank and obstacles with their walls, plus the "
+       "tank's height again above an open top.",
+       {
+           {"min", Kind::Vector, "m", nullptr, "Lower corner."},
+           {"max", Kind::Vector, "m", nullptr, "Upper corner."},
+       }},
+  };
+  return table;
+}
+
+const char* kindName(Kind k) {
+  switch (k) {
+    case Kind::Number: return "number";
+    case Kind::Integer: return "integer";
+    case Kind::Word: return "word";
+    case Kind::WordList: return "list of words";
+    case Kind::Vector: return "vector";
+    case Kind::Text: return "text";
+  }
+  return "?";
+}
+
+std::string joinWords(const std::vector<std::string>& words) {
+  std::string s;
+  for (std::size_t i = 0; i < words.size(); ++i) s += (i ? ", \"" : "\"") + words[i] + "\"";
+  return s;
+}
+
+std::string typeName(const json& v) { return v.type_name(); }
+
+/// Reads one JSON object against its section of the table.
+class SectionReader {
+ public:
+  SectionReader(const json& object, std::string pointer, const Section& section, const std::string& file, int dim)
+      : object_(object), pointer_(std::move(pointer)), section_(section), file_(file), dim_(dim) {
+    if (!object_.is_object())
+      throw InputError(file_, pointerOr("/"), "expected an object, got " + typeName(object_));
+    for (const auto& item : object_.items()) {
+      const bool known = std::any_of(section_.params.begin(), section_.params.end(),
+                                     [&](const Param& p) { return item.key() == p.key; });
+      if (!known) {
+        std::string keys;
+        for (const auto& p : section_.params) keys += std::string(keys.empty() ? "" : ", ") + p.key;
+        throw InputError(file_, pointer_ + "/" + item.key(), "unknown key; expected one of: " + keys);
+      }
+    }
+  }
+
+  bool has(const char* key) const { return object_.contains(key) && !object_[key].is_null(); }
+  const json& raw(const char* key) const { return object_.at(key); }
+  std::string at(const char* key) const { return pointer_ + "/" + key; }
+
+  double number(const char* key) const {
+    const Param& p = param(key);
+    const json v = value(p);
+    if (!v.is_number()) fail(p, "expected a number" + unitSuffix(p) + ", got " + typeName(v));
+    const double x = v.get<double>();
+    checkRange(p, x, at(key));
+    return x;
+  }
+
+  int integer(const char* key) const {
+    const Param& p = param(key);
+    const json v = value(p);
+    if (!v.is_number_integer()) fail(p, "expected an integer, got " + typeName(v));
+    const double x = v.get<double>();
+    checkRange(p, x, at(key));
+    return v.get<int>();
+  }
+
+  std::string word(const char* key) const {
+    const Param& p = param(key);
+    return checkWord(p, value(p), at(key));
+  }
+
+  std::vector<std::string> words(const char* key) const {
+    const Param& p = param(key);
+    const json v = value(p);
+    if (!v.is_array()) fail(p, "expected a list of words (" + joinWords(p.words) + "), got " + typeName(v));
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < v.size(); ++i) out.push_back(checkWord(p, v[i], at(key) + "/" + std::to_string(i)));
+    return out;
+  }
+
+  std::string text(const char* key) const {
+    const Param& p = param(key);
+    const json v = value(p);
+    if (!v.is_string()) fail(p, "expected a string, got " + typeName(v));
+    return v.get<std::string>();
+  }
+
+  /// A vector of `dim` numbers; returns nullopt when absent and the default is null.
+  std::optional<Eigen::Vector3d> vector(const char* key) const {
+    const Param& p = param(key);
+    const json v = value(p);
+    if (v.is_null()) return std::nullopt;
+    if (!v.is_array() || static_cast<int>(v.size()) != dim_)
+      fail(p, "expected an array of " + std::to_string(dim_) + " numbers" + unitSuffix(p) + ", got " +
+                  (v.is_array() ? std::to_string(v.size()) + " elements" : typeName(v)));
+    Eigen::Vector3d out = Eigen::Vector3d::Zero();
+    for (int i = 0; i < dim_; ++i) {
+      if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
+        throw InputError(file_, at(key) + "/" + std::to_string(i), "expected a finite number, got " + typeName(v[i]));
+      out[i] = v[i].get<double>();
+    }
+    return out;
+  }
+
+  Eigen::Vector3d requiredVector(const char* key) const { return *vector(key); }
+
+ private:
+  const Param& param(const char* key) const {
+    for (const auto& p : section_.params)
+      if (std::string(p.key) == key) return p;
+    throw std::logic_error(std::string("SectionReader::param: '") + key + "' is not in the table");
+  }
+  json value(const Param& p) const {
+    if (object_.contains(p.key)) return object_[p.key];
+    if (!p.defaultText) throw InputError(file_, at(p.key), std::string("missing required ") + kindName(p.kind) + ": " + p.description);
+    return json::parse(p.defaultText);
+  }
+  [[noreturn]] void fail(const Param& p, const std::string& what) const { throw InputError(file_, at(p.key), what); }
+  static std::string unitSuffix(const Param& p) { return *p.unit ? std::string(" in ") + p.unit : std::string(); }
+  void checkRange(const Param& p, double x, const std::string& where) const {
+    const bool below = p.minExclusive ? !(x > p.min) : !(x >= p.min);
+    if (!std::isfinite(x) || below || !(x <= p.max)) {
+      std::ostringstream s;
+      s << "value " << x << " out of range; expected " << (p.minExclusive ? "> " : ">= ") << p.min;
+      if (p.max < kInf) s << " and <= " << p.max;
+      s << unitSuffix(p);
+      throw InputError(file_, where, s.str());
+    }
+  }
+  std::string checkWord(const Param& p, const json& v, const std::string& where) const {
+    if (!v.is_string()) throw InputError(file_, where, "expected a word (" + joinWords(p.words) + "), got " + typeName(v));
+    const auto s = v.get<std::string>();
+    if (std::find(p.words.begin(), p.words.end(), s) == p.words.end())
+      throw InputError(file_, where, "unknown word \"" + s + "\"; expected one of " + joinWords(p.words));
+    return s;
+  }
+  std::string pointerOr(const std::string& fallback) const { return pointer_.empty() ? fallback : pointer_; }
+
+  json object_;
+  std::string pointer_;
+  const Section& section_;
+  const std::string& file_;
+  int dim_;
+};
+
+const Section& section(const std::string& pointer) {
+  for (const auto& s : schema())
+    if (pointer == s.pointer) return s;
+  throw std::logic_error("scene schema has no section " + pointer);
+}
+
+const json& emptyObject() {
+  static const json e = json::object();
+  return e;
+}
+
+Box readBox(const SectionReader& r, const std::string& file, int dim) {
+  Box b{r.requiredVector("min"), r.requiredVector("max")};
+  for (int a = 0; a < dim; ++a)
+    if (!(b.max[a] > b.min[a]))
+      throw InputError(file, r.at("max") + "/" + std::to_string(a), "expected max > min on every axis");
+  return b;
+}
+
+bool overlaps(const Box& a, const Box& b, int dim) {
+  for (int k = 0; k < dim; ++k)
+    if (a.max[k] <= b.min[k] || b.max[k] <= a.min[k]) return false;
+  return true;
+}
+
+bool contains(const Box& outer, const Box& inner, int dim, double eps) {
+  for (int k = 0; k < dim; ++k)
+    if (inner.min[k] < outer.min[k] - eps || inner.max[k] > outer.max[k] + eps) return false;
+  return true;
+}
+
+Side sideFromWord(const std::string& w) {
+  static const std::map<std::string, Side> m = {{"left", Side::Left},     {"right", Side::Right},
+                                                {"bottom", Side::Bottom}, {"top", Side::Top},
+                                                {"front", Side::Front},   {"back", Side::Back}};
+  return m.at(w);
+}
+
+}  // namespace
+
+Scene parseScene(const std::string& jsonText, const std::string& file) {
+  json root;
+  try {
+    root = json::parse(jsonText);
+  } catch (const json::parse_error& e) {
+    throw InputError(file, "", std::string("not valid JSON: ") + e.what());
+  }
+  Scene s;
+  s.file = file;
+  if (!root.is_object()) throw InputError(file, "/", "expected a JSON object at the top level");
+  // Dimension first: vectors are checked against it.
+  {
+    SectionReader probe(root, "", section(""), file, 3);
+    s.dimension = probe.integer("dimension");
+  }
+  const int dim = s.dimension;
+  const SectionReader top(root, "", section(""), file, dim);
+  top.word("format");
+  s.version = top.integer("version");
+  s.description = top.text("description");
+  s.l0 = top.number("l0");
+  s.rho0 = top.number("rho0");
+  s.nu = top.number("nu");
+  s.gravity = Eigen::Vector3d::Zero();
+  s.gravity[dim - 1] = -9.81;
+  if (auto g = top.vector("gravity")) s.gravity = *g;
+
+  {
+    if (!root.contains("time")) throw InputError(file, "/time", "missing required section: time stepping");
+    const SectionReader r(root.at("time"), "/time", section("/time"), file, dim);
+    s.endTime = r.number("end");
+    s.outputInterval = r.number("output_interval");
+    s.stepMode = r.word("step") == "fixed" ? TimeStepMode::Fixed : TimeStepMode::Adaptive;
+    s.fixedDt = r.number("dt");
+    s.courant = r.number("courant");
+    s.maxDt = r.number("max_dt");
+    s.viscousNumber = r.number("viscous_number");
+  }
+  {
+    const SectionReader r(root.value("pressure", emptyObject()), "/pressure", section("/pressure"), file, dim);
+    const std::string src = r.word("source");
+    s.source = src == "derived"   ? PressureSource::Derived
+               : src == "density" ? PressureSource::Density
+               : src == "mixed"   ? PressureSource::Mixed
+                                  : PressureSource::Divergence;
+    s.densityEstimate = r.word("density") == "deformation" ? DensityEstimate::Deformation : DensityEstimate::NumberDensity;
+    s.solver = r.word("solver") == "cholmod" ? SolverKind::Cholmod : SolverKind::Iccg;
+    s.tolerance = r.number("tolerance");
+    s.maxIterations = r.integer("max_iterations");
+    s.relaxation = r.number("relaxation");
+    s.gamma = r.number("gamma");
+    s.compressibility = r.number("compressibility");
+    s.negativePressure = r.word("negative") == "keep" ? NegativePressure::Keep : NegativePressure::Clamp;
+    s.gradient = r.word("gradient") == "standard" ? GradientScheme::Standard : GradientScheme::Corrected;
+  }
+  {
+    const SectionReader r(root.value("kernel", emptyObject()), "/kernel", section("/kernel"), file, dim);
+    s.reGradient = r.number("re_gradient");
+    s.reLaplacian = r.number("re_laplacian");
+  }
+  {
+    const SectionReader r(root.value("surface", emptyObject()), "/surface", section("/surface"), file, dim);
+    s.surfaceBeta = r.number("beta");
+    s.surfaceCentroidOffset = r.number("centroid_offset");
+  }
+  {
+    const SectionReader r(root.value("collision", emptyObject()), "/collision", section("/collision"), file, dim);
+    s.collisionDistance = r.number("distance");
+    s.restitution = r.number("restitution");
+  }
+  if (top.has("tank")) {
+    const SectionReader r(top.raw("tank"), "/tank", section("/tank"), file, dim);
+    Tank t;
+    t.inner = readBox(r, file, dim);
+    for (const auto& w : r.words("open")) {
+      const Side side = sideFromWord(w);
+      if (dim == 2 && (side == Side::Front || side == Side::Back))
+        throw InputError(file, "/tank/open", "\"" + w + "\" is a 3D side; 2D tanks have left, right, bottom, top");
+      t.open.push_back(side);
+    }
+    t.wallLayers = r.integer("wall_layers");
+    t.dummyLayers = r.integer("dummy_layers");
+    if ((t.wallLayers + t.dummyLayers) * 1.0 < s.reLaplacian)
+      throw InputError(file, "/tank/dummy_layers",
+                       "wall_layers + dummy_layers must reach the Laplacian radius (" + std::to_string(s.reLaplacian) +
+                           " l0) so that wall particles see full number density");
+    s.tank = t;
+  }
+  {
+    if (!root.contains("fluid")) throw InputError(file, "/fluid", "missing required array of fluid boxes");
+    const json& fluids = root.at("fluid");
+    if (!fluids.is_array() || fluids.empty())
+      throw InputError(file, "/fluid", "expected a non-empty array of fluid boxes, got " + typeName(fluids));
+    for (std::size_t i = 0; i < fluids.size(); ++i) {
+      const std::string ptr = "/fluid/" + std::to_string(i);
+      const SectionReader r(fluids[i], ptr, section("/fluid/*"), file, dim);
+      FluidBox f;
+      f.box = readBox(r, file, dim);
+      if (auto v = r.vector("velocity")) f.velocity = *v;
+      s.fluid.push_back(f);
+    }
+  }
+  {
+    const json& obstacles = top.has("obstacles") ? top.raw("obstacles") : json::array();
+    if (!obstacles.is_array()) throw InputError(file, "/obstacles", "expected an array of boxes, got " + typeName(obstacles));
+    for (std::size_t i = 0; i < obstacles.size(); ++i) {
+      const SectionReader r(obstacles[i], "/obstacles/" + std::to_string(i), section("/obstacles/*"), file, dim);
+      s.obstacles.push_back(readBox(r, file, dim));
+    }
+  }
+
+  // Geometry checks: fluid inside the tank, not overlapping obstacles or other fluid.
+  const double eps = 1e-9 * s.l0;
+  for (std::size_t i = 0; i < s.fluid.size(); ++i) {
+    const std::string ptr = "/fluid/" + std::to_string(i);
+    if (s.tank && !contains(s.tank->inner, s.fluid[i].box, dim, eps))
+      throw InputError(file, ptr, "fluid box lies outside the tank's inner box /tank");
+    for (std::size_t k = 0; k < s.obstacles.size(); ++k)
+      if (overlaps(s.fluid[i].box, s.obstacles[k], dim))
+        throw InputError(file, ptr, "fluid box overlaps the solid box /obstacles/" + std::to_string(k));
+    for (std::size_t k = 0; k < i; ++k)
+      if (overlaps(s.fluid[i].box, s.fluid[k].box, dim))
+        throw InputError(file, ptr, "fluid box overlaps /fluid/" + std::to_string(k));
+    const double minSize = (s.fluid[i].box.max - s.fluid[i].box.min).head(dim).minCoeff();
+    if (minSize < s.l0) throw InputError(file, ptr, "fluid box is thinner than one particle spacing l0");
+  }
+
+  // Domain: given, or the solids' extent with an open top's height again above it.
+  if (top.has("domain")) {
+    const SectionReader r(top.raw("domain"), "/domain", section("/domain"), file, dim);
+    s.domain = readBox(r, file, dim);
+  } else {
+    Box d = s.fluid.front().box;
+    auto grow = [&](const Box& b, double margin) {
+      d.min = d.min.cwiseMin(b.min - Eigen::Vector3d::Constant(margin));
+      d.max = d.max.cwiseMax(b.max + Eigen::Vector3d::Constant(margin));
+    };
+    for (const auto& f : s.fluid) grow(f.box, 0.0);
+    for (const auto& o : s.obstacles) grow(o, 0.0);
+    if (s.tank) {
+      const double wall = (s.tank->wallLayers + s.tank->dummyLayers + 1) * s.l0;
+      Box t = s.tank->inner;
+      const Eigen::Vector3d size = t.max - t.min;
+      for (Side side : s.tank->open) {
+        const int axis = (side == Side::Left || side == Side::Right) ? 0 : (side == Side::Bottom || side == Side::Top) ? dim - 1 : 1;
+        const bool upper = side == Side::Right || side == Side::Top || side == Side::Back;
+        (upper ? t.max : t.min)[axis] += (upper ? 1.0 : -1.0) * size[axis];
+      }
+      grow(t, wall);
+    } else {
+      grow(d, 4 * s.l0);
+    }
+    for (int k = dim; k < 3; ++k) d.min[k] = d.max[k] = 0.0;
+    s.domain = d;
+  }
+  for (std::size_t i = 0; i < s.fluid.size(); ++i)
+    if (!contains(s.domain, s.fluid[i].box, dim, eps))
+      throw InputError(file, "/fluid/" + std::to_string(i), "fluid box lies outside /domain");
+  return s;
+}
+
+Scene loadScene(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, "", "cannot open scene file (missing or unreadable)");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parseScene(buffer.str(), path);
+}
+
+std::string sceneParameterTable() {
+  std::ostringstream out;
+  for (const auto& s : schema()) {
+    out << "### `" << (*s.pointer ? s.pointer : "/") << "`\n\n" << s.description << "\n\n";
+    out << "| key | type | unit | default | description |\n|---|---|---|---|---|\n";
+    for (const auto& p : s.params) {
+      std::string type = kindName(p.kind);
+      if (!p.words.empty()) type += ": " + joinWords(p.words);
+      if (p.kind == Kind::Number || p.kind == Kind::Integer) {
+        std::ostringstream range;
+        if (p.min > -kInf) range << (p.minExclusive ? " > " : " >= ") << p.min;
+        if (p.max < kInf) range << ", <= " << p.max;
+        type += range.str();
+      }
+      out << "| `" << p.key << "` | " << type << " | " << p.unit << " | "
+          << (p.defaultText ? std::string("`") + p.defaultText + "`" : std::string("required")) << " | "
+          << p.description << " |\n";
+    }
+    out << "\n";
+  }
+  return out.str();
+}
+
+const char* toString(PressureSource s) {
+  switch (s) {
+    case PressureSource::Derived: return "derived";
+    case PressureSource::Density: return "density";
+    case PressureSource::Divergence: return "divergence";
+    case PressureSource::Mixed: return "mixed";
+  }
+  return "?";
+}
+const char* toString(DensityEstimate d) { return d == DensityEstimate::Deformation ? "deformation" : "number-density"; }
+const char* toString(SolverKind k) { return k == SolverKind::Cholmod ? "cholmod" : "iccg"; }
+
+}  // namespace mpscave::sim

@@ -1,0 +1,16 @@
+# Tests of mpscave_sim, one file per unit.
+add_executable(mpscave_sim_tests
+  KernelTest.cpp
+  OperatorsTest.cpp
+  #NeighbourGridTest.cpp
+  #SceneTest.cpp
+  #PressureSolverTest.cpp
+  #HydrostaticTest.cpp
+  #DamBreak2dTest.cpp
+  #DamBreak3dTest.cpp
+  #FailureTest.cpp
+  )
+target_link_libraries(mpscave_sim_tests PRIVATE mpscave_sim mpscave_warnings GTest::gtest_main TBB::tbb)
+target_compile_definitions(mpscave_sim_tests PRIVATE MPSCAVE_SHARED_DATA="${MPSCAVE_SHARED_DATA}"
+                                                     MPSCAVE_ASSETS="${MPSCAVE_ASSETS}")
+gtest_discover_tests(mpscave_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
