@@ -647,7 +647,7 @@ Diagnostics MpsSimulation<Dim>::diagnostics() const {
     const double v2 = v_[i].squaredNorm();
     d.kineticEnergy += 0.5 * mass * v2;
     d.maxSpeed = std::max(d.maxSpeed, std::sqrt(v2));
-    d.frontX = std::max(d.frontX, x_[i][0] + 0.5 * l0_);
+    d.frontX = std::max(d.frontX, x_[i][0]);
   }
   return d;
 }

@@ -19,7 +19,7 @@ namespace {
 using nlohmann::json;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-enum class Kind { Number, Integer, Word, WordList, Vector, Text };
+enum class Kind { Number, Integer, Word, WordList, Vector, Text, Object, Array };
 
 struct Param {
   const char* key;
@@ -54,15 +54,15 @@ const std::vector<Section>& schema() {
            {"rho0", Kind::Number, "kg/m^3", "1000", "Rest density.", 0, kInf, true},
            {"nu", Kind::Number, "m^2/s", "1e-6", "Kinematic viscosity.", 0, 1},
            {"gravity", Kind::Vector, "m/s^2", "null", "Gravity; default 9.81 down the last axis (y in 2D, z in 3D)."},
-           {"time", Kind::Text, "", nullptr, "Section: time stepping (see /time)."},
-           {"pressure", Kind::Text, "", "{}", "Section: pressure solve (see /pressure)."},
-           {"kernel", Kind::Text, "", "{}", "Section: operator radii (see /kernel)."},
-           {"surface", Kind::Text, "", "{}", "Section: free-surface detection (see /surface)."},
-           {"collision", Kind::Text, "", "{}", "Section: collision model (see /collision)."},
-           {"tank", Kind::Text, "", "null", "Section: the tank (see /tank)."},
-           {"fluid", Kind::Text, "", nullptr, "Array of fluid boxes (see /fluid/*)."},
-           {"obstacles", Kind::Text, "", "[]", "Array of solid boxes (see /obstacles/*)."},
-           {"domain", Kind::Text, "", "null", "Section: simulation domain (see /domain)."},
+           {"time", Kind::Object, "", nullptr, "Section: time stepping (see /time)."},
+           {"pressure", Kind::Object, "", "{}", "Section: pressure solve (see /pressure)."},
+           {"kernel", Kind::Object, "", "{}", "Section: operator radii (see /kernel)."},
+           {"surface", Kind::Object, "", "{}", "Section: free-surface detection (see /surface)."},
+           {"collision", Kind::Object, "", "{}", "Section: collision model (see /collision)."},
+           {"tank", Kind::Object, "", "null", "Section: the tank (see /tank)."},
+           {"fluid", Kind::Array, "", nullptr, "Array of fluid boxes (see /fluid/*)."},
+           {"obstacles", Kind::Array, "", "[]", "Array of solid boxes (see /obstacles/*)."},
+           {"domain", Kind::Object, "", "null", "Section: simulation domain (see /domain)."},
        }},
       {"/time",
        "Time stepping.",
@@ -162,6 +162,8 @@ const char* kindName(Kind k) {
     case Kind::WordList: return "list of words";
     case Kind::Vector: return "vector";
     case Kind::Text: return "text";
+    case Kind::Object: return "object";
+    case Kind::Array: return "array";
   }
   return "?";
 }

@@ -32,7 +32,7 @@ struct Diagnostics {
   std::size_t fluidParticles = 0;
   double volume = 0.0;  ///< sum over fluid of l0^d n0 / max(n_i, n0), m^3 (m^2 in 2D): shrinks under compression
   double kineticEnergy = 0.0;  ///< J (J/m in 2D), with particle mass rho0 l0^d
-  double frontX = 0.0;         ///< largest x of a fluid particle plus l0/2, m (the surge front)
+  double frontX = 0.0;         ///< largest x of a fluid particle centre, m (the surge front)
   double maxSpeed = 0.0;       ///< m/s
 };
 

@@ -1,0 +1,125 @@
+// `mpscave simulate`: bad input gives a message naming the file and place, exit code 2 and no output;
+// a run writes the VTU series, diagnostics and summary; a failing run exits 4 with its outputs intact.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string output;  // stdout and stderr
+};
+
+Result run(const std::string& arguments) {
+  const std::string command = std::string(MPSCAVE_BINARY) + " " + arguments + " 2>&1";
+  Result r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buffer{};
+  while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class SimulateCommand : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("mpscave_app_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string writeScene(const std::string& text) {
+    const auto path = dir_ / "scene.json";
+    std::ofstream(path) << text;
+    return path.string();
+  }
+  fs::path dir_;
+};
+
+const char* kTiny = R"({
+  "format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02,
+  "time": {"end": 0.05, "output_interval": 0.025},
+  "tank": {"min": [0, 0], "max": [0.2, 0.2]},
+  "fluid": [{"min": [0, 0], "max": [0.1, 0.1]}]
+})";
+
+}  // namespace
+
+TEST_F(SimulateCommand, BadSceneFilesExitWithCode2AndWriteNothing) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {R"({"format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02, "time": {"end": 1, "speed": 2},
+          "fluid": [{"min": [0, 0], "max": [0.1, 0.1]}]})",
+       "/time/speed"},
+      {R"({"format": "mpscave-scene", "version": 1, "dimension": 2, "l0": "fine", "time": {"end": 1},
+          "fluid": [{"min": [0, 0], "max": [0.1, 0.1]}]})",
+       "/l0"},
+      {R"({"format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02, "time": {"end": -1},
+          "fluid": [{"min": [0, 0], "max": [0.1, 0.1]}]})",
+       "/time/end"},
+      {R"({"format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02, "time": {"end": 1},
+          "tank": {"min": [0, 0], "max": [0.2, 0.2]}, "fluid": [{"min": [0, 0], "max": [0.3, 0.1]}]})",
+       "/fluid/0"},
+      {R"({"format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02, "time": {"end": 1},
+          "obstacles": [{"min": [0.05, 0.05], "max": [0.2, 0.2]}], "fluid": [{"min": [0, 0], "max": [0.1, 0.1]}]})",
+       "/fluid/0"},
+  };
+  for (const auto& [text, pointer] : cases) {
+    const std::string scene = writeScene(text);
+    const auto out = dir_ / "out";
+    const Result r = run("simulate " + scene + " --out " + out.string() + " --quiet");
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find(scene), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("at " + pointer), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out)) << "no output may be written for bad input";
+  }
+}
+
+TEST_F(SimulateCommand, MissingFileAndBadArguments) {
+  Result r = run("simulate " + (dir_ / "nope.json").string() + " --out " + (dir_ / "out").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("nope.json"), std::string::npos);
+  r = run("simulate");
+  EXPECT_EQ(r.code, 2);
+  r = run("simulate " + writeScene(kTiny) + " --out " + (dir_ / "out").string() + " --threads 0");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+}
+
+TEST_F(SimulateCommand, WritesSeriesDiagnosticsAndSummary) {
+  const auto out = dir_ / "out";
+  const Result r = run("simulate " + writeScene(kTiny) + " --out " + out.string() + " --threads 1");
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* f : {"particles_00000.vtu", "particles_00002.vtu", "particles.pvd", "diagnostics.csv", "summary.json"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  std::ifstream summary(out / "summary.json");
+  std::stringstream text;
+  text << summary.rdbuf();
+  EXPECT_NE(text.str().find("\"status\": \"completed\""), std::string::npos) << text.str();
+  // Not a terminal: plain progress lines, no carriage returns.
+  EXPECT_EQ(r.output.find('\r'), std::string::npos);
+  EXPECT_NE(r.output.find("done:"), std::string::npos);
+}
+
+TEST_F(SimulateCommand, FailureExitsWith4AndKeepsEarlierOutputs) {
+  std::string text = kTiny;
+  text.replace(text.find("\"end\": 0.05"), 11, "\"end\": 2, \"step\": \"fixed\", \"dt\": 0.05");
+  const auto out = dir_ / "out";
+  const Result r = run("simulate " + writeScene(text) + " --out " + out.string() + " --quiet");
+  EXPECT_EQ(r.code, 4) << r.output;
+  EXPECT_NE(r.output.find("simulation failed at step"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(out / "particles_00000.vtu"));
+  std::ifstream summary(out / "summary.json");
+  std::stringstream s;
+  s << summary.rdbuf();
+  EXPECT_NE(s.str().find("\"status\": \"failed\""), std::string::npos);
+}

@@ -1,0 +1,76 @@
+// Dam break, 2D, against Martin & Moyce (1952), ../shared/data/martin_moyce_1952.csv: surge front
+// Z = z/a against T = t sqrt(2 g / a) for T <= 3. Scene: assets/scenes/dam_break_2d.json.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "SimTestSupport.hpp"
+#include "mpscave/sim/Run.hpp"
+#include "mpscave/sim/Simulation.hpp"
+
+using namespace mpscave::sim;
+
+namespace {
+
+/// Mean |Z_sim(T + shift) / Z_exp(T) - 1| over the experimental points.
+double meanRelativeError(const std::vector<double>& ts, const std::vector<double>& zs,
+                         const std::vector<std::pair<double, double>>& experiment, double shift) {
+  auto zAt = [&](double t) {
+    for (std::size_t k = 1; k < ts.size(); ++k)
+      if (ts[k] >= t) {
+        const double f = (t - ts[k - 1]) / (ts[k] - ts[k - 1]);
+        return zs[k - 1] + f * (zs[k] - zs[k - 1]);
+      }
+    return zs.back();
+  };
+  double sum = 0;
+  for (const auto& [t, z] : experiment) sum += std::abs(zAt(t + shift) / z - 1.0);
+  return sum / static_cast<double>(experiment.size());
+}
+
+}  // namespace
+
+TEST(DamBreak2d, SurgeFrontFollowsMartinMoyce) {
+  const Scene scene = test::shippedScene("dam_break_2d.json");
+  const double a = scene.fluid.at(0).box.max[0] - scene.fluid.at(0).box.min[0];
+  const double wall = scene.fluid.at(0).box.min[0];
+  const double timeScale = std::sqrt(2.0 * -scene.gravity[1] / a);  // T = t * timeScale
+  std::vector<std::pair<double, double>> experiment;
+  for (const auto& row : test::readCsvPairs(std::string(MPSCAVE_SHARED_DATA) + "/martin_moyce_1952.csv"))
+    if (row.first <= 3.0) experiment.push_back(row);
+  ASSERT_GE(experiment.size(), 4u);
+
+  auto sim = Simulation::create(scene);
+  const std::size_t fluidCount = sim->particleCount(ParticleType::Fluid);
+  std::vector<double> ts{0.0}, zs{1.0};
+  RunCallbacks callbacks;
+  callbacks.onStep = [&](const StepReport&, const Simulation& s) {
+    ts.push_back(s.time() * timeScale);
+    zs.push_back((s.diagnostics().frontX - wall) / a);
+  };
+  runSimulation(*sim, 3.4 / timeScale, callbacks);  // past T = 3, with room for a shift
+  EXPECT_EQ(sim->particleCount(ParticleType::Fluid), fluidCount);
+
+  const double unshifted = meanRelativeError(ts, zs, experiment, 0.0);
+  double best = unshifted, bestShift = 0.0;
+  for (double shift = -0.35; shift <= 0.35 + 1e-9; shift += 0.005) {
+    const double e = meanRelativeError(ts, zs, experiment, shift);
+    if (e < best) {
+      best = e;
+      bestShift = shift;
+    }
+  }
+  for (const auto& [t, z] : experiment)
+    std::printf("  T %.3f  Z_exp %.3f  Z_sim %.3f  Z_sim(T%+.3f) %.3f\n", t, z,
+                zs[std::lower_bound(ts.begin(), ts.end(), t) - ts.begin()], bestShift,
+                zs[std::lower_bound(ts.begin(), ts.end(), t + bestShift) - ts.begin()]);
+  std::printf("dam break 2D: mean |Z_sim/Z_exp - 1| = %.1f %% unshifted, %.1f %% with the fitted shift dT = %+.3f\n",
+              100 * unshifted, 100 * best, bestShift);
+  RecordProperty("unshifted_error_percent", std::to_string(100 * unshifted));
+  RecordProperty("shifted_error_percent", std::to_string(100 * best));
+  RecordProperty("fitted_shift", std::to_string(bestShift));
+  // The simulation leads the experiment (its gate release): one fitted shift |dT| <= 0.35 brings it within 5 %.
+  EXPECT_LE(best, 0.05);
+  EXPECT_LE(std::abs(bestShift), 0.35);
+  EXPECT_LT(bestShift, 0.0) << "the simulation is expected to lead, not lag, the experiment";
+}

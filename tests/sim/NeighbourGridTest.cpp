@@ -1,0 +1,67 @@
+// The cell grid finds exactly the pairs a brute-force search finds, in increasing index order.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+#include "mpscave/sim/NeighbourGrid.hpp"
+
+using namespace mpscave::sim;
+
+template <int Dim>
+void checkAgainstBruteForce(int count) {
+  using Vec = Eigen::Matrix<double, Dim, 1>;
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Vec> x(count);
+  for (auto& p : x)
+    for (int a = 0; a < Dim; ++a) p[a] = u(rng);
+  std::vector<ParticleType> type(count, ParticleType::Fluid);
+  for (int i = 0; i < count; i += 7) type[i] = ParticleType::Dummy;  // dummies get no list of their own
+  const double radius = 0.11;
+  NeighbourGrid<Dim> grid(Vec::Zero(), Vec::Ones(), radius);
+  std::vector<std::uint32_t> order;
+  grid.computeOrder(x, order);
+  std::vector<Vec> sorted;
+  std::vector<ParticleType> sortedType;
+  for (auto o : order) {
+    sorted.push_back(x[o]);
+    sortedType.push_back(type[o]);
+  }
+  NeighbourLists lists;
+  grid.buildLists(sorted, sortedType, kPressureTypes, radius, lists);
+  for (int i = 0; i < count; ++i) {
+    std::vector<std::uint32_t> expected;
+    if (sortedType[i] != ParticleType::Dummy)
+      for (int j = 0; j < count; ++j)
+        if (j != i && (sorted[j] - sorted[i]).norm() < radius) expected.push_back(static_cast<std::uint32_t>(j));
+    const auto range = lists.of(i);
+    std::vector<std::uint32_t> found(range.begin(), range.end());
+    EXPECT_TRUE(std::is_sorted(found.begin(), found.end())) << "particle " << i;
+    EXPECT_EQ(found, expected) << "particle " << i;
+  }
+}
+
+TEST(NeighbourGrid, MatchesBruteForce2D) { checkAgainstBruteForce<2>(600); }
+TEST(NeighbourGrid, MatchesBruteForce3D) { checkAgainstBruteForce<3>(900); }
+
+TEST(NeighbourGrid, CellOrderKeepsNeighboursClose) {
+  // After sorting, most listed neighbours sit within a small index distance (memory locality).
+  using Vec = Eigen::Vector2d;
+  std::vector<Vec> x;
+  for (int j = 0; j < 60; ++j)
+    for (int i = 0; i < 60; ++i) x.emplace_back((59 - i) * 0.01, (59 - j) * 0.01);  // reversed input order
+  NeighbourGrid<2> grid(Vec::Zero(), Vec::Constant(0.6), 0.031);
+  std::vector<std::uint32_t> order;
+  grid.computeOrder(x, order);
+  std::vector<Vec> sorted;
+  for (auto o : order) sorted.push_back(x[o]);
+  std::vector<ParticleType> type(x.size(), ParticleType::Fluid);
+  NeighbourLists lists;
+  grid.buildLists(sorted, type, kAllTypes, 0.031, lists);
+  double sum = 0;
+  for (std::size_t i = 0; i < sorted.size(); ++i)
+    for (auto j : lists.of(i)) sum += std::abs(static_cast<double>(j) - static_cast<double>(i));
+  const double meanDistance = sum / static_cast<double>(lists.indices.size());
+  EXPECT_LT(meanDistance, 0.1 * static_cast<double>(x.size()));
+}

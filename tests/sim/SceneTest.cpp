@@ -1,0 +1,139 @@
+// Scene files: shipped scenes load; each kind of bad input names the file, the JSON pointer and what
+// was expected; the documentation is the parameter table the parser uses.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "SimTestSupport.hpp"
+#include "mpscave/sim/Errors.hpp"
+
+using namespace mpscave::sim;
+
+namespace {
+
+const char* kValid = R"({
+  "format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.01,
+  "time": {"end": 0.1},
+  "tank": {"min": [0, 0], "max": [0.2, 0.2]},
+  "fluid": [{"min": [0, 0], "max": [0.1, 0.1]}]
+})";
+
+/// The scene text with `from` replaced by `to` (the edit must apply).
+std::string edited(const std::string& from, const std::string& to) {
+  std::string s = kValid;
+  const auto at = s.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return s.replace(at, from.size(), to);
+}
+
+/// Parses and returns the InputError's pointer and message.
+std::pair<std::string, std::string> errorOf(const std::string& text) {
+  try {
+    parseScene(text, "bad.json");
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "bad.json");
+    EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos);
+    return {e.pointer(), e.what()};
+  }
+  ADD_FAILURE() << "no InputError for:\n" << text;
+  return {};
+}
+
+}  // namespace
+
+TEST(Scene, ShippedScenesLoad) {
+  for (const char* name : {"hydrostatic_2d.json", "dam_break_2d.json", "dam_break_3d.json"}) {
+    const Scene s = test::shippedScene(name);
+    EXPECT_FALSE(s.description.empty()) << name;
+    EXPECT_TRUE(s.tank.has_value()) << name;
+    EXPECT_EQ(s.source, PressureSource::Derived) << name;
+  }
+}
+
+TEST(Scene, DefaultsComeFromTheTable) {
+  const Scene s = parseScene(kValid, "ok.json");
+  EXPECT_EQ(s.dimension, 2);
+  EXPECT_DOUBLE_EQ(s.rho0, 1000.0);
+  EXPECT_DOUBLE_EQ(s.gravity[1], -9.81);
+  EXPECT_EQ(s.source, PressureSource::Derived);
+  EXPECT_EQ(s.densityEstimate, DensityEstimate::NumberDensity);
+  EXPECT_EQ(s.solver, SolverKind::Iccg);
+  EXPECT_EQ(s.stepMode, TimeStepMode::Adaptive);
+  ASSERT_TRUE(s.tank.has_value());
+  ASSERT_EQ(s.tank->open.size(), 1u);
+  EXPECT_EQ(s.tank->open[0], Side::Top);
+}
+
+TEST(Scene, UnknownKey) {
+  const auto [pointer, message] = errorOf(edited("\"end\": 0.1", "\"end\": 0.1, \"ends\": 2"));
+  EXPECT_EQ(pointer, "/time/ends");
+  EXPECT_NE(message.find("unknown key"), std::string::npos);
+  EXPECT_NE(message.find("output_interval"), std::string::npos);  // lists what is allowed
+}
+
+TEST(Scene, WrongType) {
+  const auto [pointer, message] = errorOf(edited("\"l0\": 0.01", "\"l0\": \"small\""));
+  EXPECT_EQ(pointer, "/l0");
+  EXPECT_NE(message.find("expected a number"), std::string::npos);
+}
+
+TEST(Scene, UnknownWord) {
+  const auto [pointer, message] = errorOf(edited("\"time\"", "\"pressure\": {\"source\": \"magic\"}, \"time\""));
+  EXPECT_EQ(pointer, "/pressure/source");
+  EXPECT_NE(message.find("\"derived\""), std::string::npos);
+}
+
+TEST(Scene, OutOfRange) {
+  const auto [pointer, message] = errorOf(edited("\"l0\": 0.01", "\"l0\": -0.01"));
+  EXPECT_EQ(pointer, "/l0");
+  EXPECT_NE(message.find("out of range"), std::string::npos);
+  EXPECT_EQ(errorOf(edited("\"dimension\": 2", "\"dimension\": 4")).first, "/dimension");
+  EXPECT_EQ(errorOf(edited("\"version\": 1", "\"version\": 7")).first, "/version");
+}
+
+TEST(Scene, VectorOfWrongLength) {
+  const auto [pointer, message] = errorOf(edited("\"max\": [0.1, 0.1]", "\"max\": [0.1, 0.1, 0.1]"));
+  EXPECT_EQ(pointer, "/fluid/0/max");
+  EXPECT_NE(message.find("array of 2 numbers"), std::string::npos);
+}
+
+TEST(Scene, MissingRequired) {
+  const auto [pointer, message] = errorOf(edited("\"l0\": 0.01,", ""));
+  EXPECT_EQ(pointer, "/l0");
+  EXPECT_NE(message.find("missing"), std::string::npos);
+}
+
+TEST(Scene, FluidOutsideTheTank) {
+  const auto [pointer, message] = errorOf(edited("\"max\": [0.1, 0.1]", "\"max\": [0.3, 0.1]"));
+  EXPECT_EQ(pointer, "/fluid/0");
+  EXPECT_NE(message.find("outside the tank"), std::string::npos);
+}
+
+TEST(Scene, FluidOverlappingAWall) {
+  const auto [pointer, message] =
+      errorOf(edited("\"fluid\"", "\"obstacles\": [{\"min\": [0.05, 0], \"max\": [0.08, 0.05]}], \"fluid\""));
+  EXPECT_EQ(pointer, "/fluid/0");
+  EXPECT_NE(message.find("overlaps the solid box /obstacles/0"), std::string::npos);
+}
+
+TEST(Scene, NotJsonAndMissingFile) {
+  EXPECT_EQ(errorOf("{ not json").first, "");
+  try {
+    loadScene("/nonexistent/scene.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/scene.json"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("cannot open"), std::string::npos);
+  }
+}
+
+TEST(Scene, DocumentationIsTheParameterTable) {
+  // docs/scene-format.md embeds the table between markers; regenerate with `mpscave scene-params`.
+  std::ifstream in(std::string(MPSCAVE_ASSETS) + "/../docs/scene-format.md");
+  ASSERT_TRUE(in) << "docs/scene-format.md is missing";
+  std::stringstream doc;
+  doc << in.rdbuf();
+  EXPECT_NE(doc.str().find(sceneParameterTable()), std::string::npos)
+      << "docs/scene-format.md is out of date: run scripts/update-docs";
+}

@@ -1,0 +1,41 @@
+#pragma once
+// Shared helpers for the simulation tests: loading shipped scenes, reading reference data.
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "mpscave/sim/Scene.hpp"
+
+namespace mpscave::sim::test {
+
+inline std::string assetPath(const std::string& relative) { return std::string(MPSCAVE_ASSETS) + "/" + relative; }
+
+inline Scene shippedScene(const std::string& name) { return loadScene(assetPath("scenes/" + name)); }
+
+/// Rows of a CSV with '#' comments and a header line: pairs of the first two columns.
+inline std::vector<std::pair<double, double>> readCsvPairs(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open reference data " + path);
+  std::vector<std::pair<double, double>> rows;
+  std::string line;
+  bool header = true;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (header) {
+      header = false;
+      continue;
+    }
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream s(line);
+    double a, b;
+    if (s >> a >> b) rows.emplace_back(a, b);
+  }
+  return rows;
+}
+
+}  // namespace mpscave::sim::test
