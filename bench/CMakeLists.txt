@@ -1,1 +1,4 @@
-
+# Benchmark programs: they print figures, they assert nothing (see README "Measuring").
+add_executable(mpscave_bench_sim sim_bench.cpp)
+target_link_libraries(mpscave_bench_sim PRIVATE mpscave_sim mpscave_warnings TBB::tbb CLI11::CLI11)
+target_compile_definitions(mpscave_bench_sim PRIVATE MPSCAVE_ASSETS="${PROJECT_SOURCE_DIR}/assets")

@@ -92,6 +92,12 @@ class MpsSimulation final : public Simulation {
   void correct(double dt);
   void checkState() const;
   NeighbourRange neighbours(std::size_t i) const { return nb_.of(i); }
+  /// Collects the pairs of every fluid and wall particle at `positions` (within the larger radius).
+  void collectPairs(const std::vector<Vec>& positions);
+  PairRange<Dim> pairs(std::size_t i) const {
+    const Pair<Dim>* first = pairs_.data() + nb_.offsets[i];
+    return {first, first + pairCount_[i]};
+  }
   [[noreturn]] void fail(std::size_t i, const std::string& quantity, const std::string& detail) const {
     throw SimulationFailure(step_ + 1, time_, i == kNone ? SimulationFailure::kNoParticle : id_[i], quantity, detail);
   }
@@ -122,7 +128,11 @@ class MpsSimulation final : public Simulation {
   // Work arrays of one step.
   std::vector<Vec> xStar_, vStar_, dv_;
   std::vector<double> source_, rhoStar_;
-  std::vector<int> row_;  // unknown index, or -1 for Dirichlet / dummy
+  std::vector<Pair<Dim>> pairs_;          // pairs of i at nb_.offsets[i] .. + pairCount_[i]
+  std::vector<std::uint32_t> pairCount_;
+  enum class Role : std::uint8_t { Unknown, Dirichlet, Excluded };
+  std::vector<Role> role_;  // in this step's pressure system
+  std::vector<int> row_;    // unknown index, or -1
   std::vector<std::uint32_t> rowParticle_;
   SparseMatrix a_;
   Eigen::VectorXd b_, solution_;
@@ -298,6 +308,18 @@ void MpsSimulation<Dim>::sortAndListNeighbours(double dt) {
 }
 
 template <int Dim>
+void MpsSimulation<Dim>::collectPairs(const std::vector<Vec>& positions) {
+  pairs_.resize(nb_.indices.size());
+  pairCount_.assign(x_.size(), 0);
+  parallelFor(x_.size(), [&](std::size_t i) {
+    if (!(maskOf(type_[i]) & kPressureTypes)) return;
+    Pair<Dim>* first = pairs_.data() + nb_.offsets[i];
+    Pair<Dim>* last = Ops::collectPairs(i, positions, neighbours(i), reGrad_, reLap_, first);
+    pairCount_[i] = static_cast<std::uint32_t>(last - first);
+  });
+}
+
+template <int Dim>
 void MpsSimulation<Dim>::predict(double dt) {
   // Process 1, eq. 16-17: viscosity and gravity, explicit.
   PhaseTimer timer(times_, PhaseTimes::Viscosity);
@@ -305,6 +327,7 @@ void MpsSimulation<Dim>::predict(double dt) {
   xStar_.resize(n);
   vStar_.resize(n);
   const double nu = scene_.nu;
+  if (nu > 0) collectPairs(x_);
   parallelFor(n, [&](std::size_t i) {
     if (type_[i] != ParticleType::Fluid) {
       xStar_[i] = x_[i];
@@ -313,8 +336,7 @@ void MpsSimulation<Dim>::predict(double dt) {
     }
     Vec acc = gravity_;
     if (nu > 0)
-      acc += nu * Ops::template laplacian<Vec>(i, x_, type_, v_, neighbours(i), reLap_, k_.n0Laplacian, k_.lambda,
-                                               kPressureTypes);
+      acc += nu * Ops::template laplacian<Vec>(i, type_, v_, pairs(i), k_.n0Laplacian, k_.lambda, kPressureTypes);
     vStar_[i] = v_[i] + dt * acc;
     xStar_[i] = x_[i] + dt * vStar_[i];
   });
@@ -360,21 +382,22 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
   const double beta = scene_.surfaceBeta, offsetLimit = scene_.surfaceCentroidOffset * l0_;
   const bool needGradient =
       scene_.source != PressureSource::Density || scene_.densityEstimate == DensityEstimate::Deformation;
+  collectPairs(xStar_);
   parallelFor(n, [&](std::size_t i) {
     if (type_[i] == ParticleType::Dummy) {
       n_[i] = n0;
       surface_[i] = 0;
       return;
     }
-    const NeighbourRange nb = neighbours(i);
-    n_[i] = Ops::numberDensity(i, xStar_, type_, nb, reGrad_);
+    const PairRange<Dim> nb = pairs(i);
+    n_[i] = Ops::numberDensity(type_, nb);
     // Free surface: low number density, confirmed for fluid by a one-sided neighbourhood (docs/method.md
     // section 4). Wall particles sit on a lattice: their number density alone is reliable.
     surface_[i] = n_[i] < beta * n0 && (type_[i] != ParticleType::Fluid ||
-                                        Ops::centroidOffset(i, xStar_, type_, nb, reGrad_).norm() > offsetLimit);
+                                        Ops::centroidOffset(type_, nb).norm() > offsetLimit);
     double divergence = 0.0, rhoStar = rho0 * n_[i] / n0;
     if (needGradient) {
-      const Mat g = Ops::velocityGradient(i, xStar_, vStar_, type_, nb, reGrad_, n0, kPressureTypes);
+      const Mat g = Ops::velocityGradient(i, type_, vStar_, nb, n0, kPressureTypes);
       divergence = g.trace();
       if (scene_.densityEstimate == DensityEstimate::Deformation)
         rhoStar = rho_[i] / (Mat::Identity() + dt * g).determinant();  // eq. 22, previous step as reference
@@ -399,36 +422,46 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
 
 template <int Dim>
 void MpsSimulation<Dim>::removeIsolatedClusters(StepReport& report) {
-  // A cluster of unknowns with no Dirichlet particle in Laplacian reach makes the matrix singular
-  // (unless alpha > 0): find the clusters reached from Dirichlet-adjacent rows; the rest get P = 0.
+  // Roles in this step's pressure system. Surface particles are Dirichlet (P = 0). Wall particles with
+  // no fluid within the Laplacian radius take no part, like dummies: they touch no fluid operator.
   const std::size_t n = x_.size();
-  row_.assign(n, -1);
-  for (std::size_t i = 0; i < n; ++i)
-    if (type_[i] != ParticleType::Dummy && !surface_[i]) row_[i] = 0;
+  role_.assign(n, Role::Excluded);
+  parallelFor(n, [&](std::size_t i) {
+    if (type_[i] == ParticleType::Dummy) return;
+    if (surface_[i]) {
+      role_[i] = Role::Dirichlet;
+      return;
+    }
+    if (type_[i] == ParticleType::Wall) {
+      bool wet = false;
+      for (const auto& q : pairs(i)) wet = wet || (type_[q.j] == ParticleType::Fluid && q.wLaplacian > 0.0);
+      if (!wet) return;
+    }
+    role_[i] = Role::Unknown;
+  });
   if (scene_.compressibility > 0) return;
-  const double re2 = reLap_ * reLap_;
+  // A cluster of unknowns with no Dirichlet particle in Laplacian reach makes the matrix singular:
+  // find the clusters reached from Dirichlet-adjacent rows; the rest get P = 0, are reported, not solved.
   std::vector<std::uint32_t> queue;
   std::vector<std::uint8_t> reached(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    if (row_[i] < 0) continue;
-    for (std::uint32_t j : neighbours(i))
-      if (type_[j] != ParticleType::Dummy && row_[j] < 0 && (xStar_[j] - xStar_[i]).squaredNorm() < re2) {
+    if (role_[i] != Role::Unknown) continue;
+    for (const auto& q : pairs(i))
+      if (role_[q.j] == Role::Dirichlet && q.wLaplacian > 0.0) {
         reached[i] = 1;
         queue.push_back(static_cast<std::uint32_t>(i));
         break;
       }
   }
-  for (std::size_t q = 0; q < queue.size(); ++q) {
-    const std::uint32_t i = queue[q];
-    for (std::uint32_t j : neighbours(i))
-      if (row_[j] >= 0 && !reached[j] && (xStar_[j] - xStar_[i]).squaredNorm() < re2) {
-        reached[j] = 1;
-        queue.push_back(j);
+  for (std::size_t k = 0; k < queue.size(); ++k)
+    for (const auto& q : pairs(queue[k]))
+      if (role_[q.j] == Role::Unknown && !reached[q.j] && q.wLaplacian > 0.0) {
+        reached[q.j] = 1;
+        queue.push_back(q.j);
       }
-  }
   for (std::size_t i = 0; i < n; ++i)
-    if (row_[i] >= 0 && !reached[i]) {
-      row_[i] = -1;
+    if (role_[i] == Role::Unknown && !reached[i]) {
+      role_[i] = Role::Excluded;
       p_[i] = 0.0;
       ++report.isolatedParticles;
     }
@@ -440,8 +473,9 @@ void MpsSimulation<Dim>::assemble(double dt) {
   PhaseTimer timer(times_, PhaseTimes::Assembly);
   const std::size_t n = x_.size();
   rowParticle_.clear();
+  row_.assign(n, -1);
   for (std::size_t i = 0; i < n; ++i)
-    if (row_[i] >= 0) {
+    if (role_[i] == Role::Unknown) {
       row_[i] = static_cast<int>(rowParticle_.size());
       rowParticle_.push_back(static_cast<std::uint32_t>(i));
     }
@@ -453,8 +487,7 @@ void MpsSimulation<Dim>::assemble(double dt) {
   parallelFor(rows, [&](std::size_t r) {
     const std::size_t i = rowParticle_[r];
     int count = 1;
-    for (std::uint32_t j : neighbours(i))
-      if (row_[j] >= 0 && weight((xStar_[j] - xStar_[i]).norm(), reLap_) > 0.0) ++count;
+    for (const auto& q : pairs(i)) count += row_[q.j] >= 0 && q.wLaplacian > 0.0;
     outer[r + 1] = count;
   });
   for (std::size_t r = 0; r < rows; ++r) outer[r + 1] += outer[r];
@@ -471,11 +504,11 @@ void MpsSimulation<Dim>::assemble(double dt) {
     int q = outer[r];
     int diagonalAt = -1;
     double diagonal = diagonalShift;
-    // Neighbours come in increasing index order (cell order), so columns stay sorted.
-    for (std::uint32_t j : neighbours(i)) {
-      if (!(maskOf(type_[j]) & kPressureTypes)) continue;
-      const double w = weight((xStar_[j] - xStar_[i]).norm(), reLap_);
-      if (w <= 0.0) continue;
+    // Pairs come in increasing index order (cell order), so columns stay sorted.
+    for (const auto& pair : pairs(i)) {
+      const std::uint32_t j = pair.j;
+      const double w = pair.wLaplacian;
+      if (role_[j] == Role::Excluded || w <= 0.0) continue;
       diagonal += c * w;
       if (row_[j] < 0) continue;  // Dirichlet neighbour: P = 0
       if (diagonalAt < 0 && static_cast<std::size_t>(row_[j]) > r) diagonalAt = q++;
@@ -527,14 +560,14 @@ void MpsSimulation<Dim>::correct(double dt) {
       v_[i] = vStar_[i];
       return;
     }
-    const NeighbourRange nb = neighbours(i);
-    const double pMin = Ops::neighbourhoodMinimum(i, xStar_, type_, p_, nb, reGrad_, kPressureTypes);
-    Vec grad = Ops::gradient(i, xStar_, type_, p_, pMin, nb, reGrad_, k_.n0Gradient, kPressureTypes);
-    // Corrective matrix (Khayyer & Gotoh 2011) away from the free surface: exact for linear pressure
-    // fields in any particle arrangement, which removes the spurious shear forces that make particles
-    // slide along walls in still water.
-    if (corrected && !surface_[i]) {
-      const Mat c = Ops::correctionMatrix(i, xStar_, type_, nb, reGrad_, k_.n0Gradient, kPressureTypes);
+    const PairRange<Dim> nb = pairs(i);
+    const double pMin = Ops::neighbourhoodMinimum(i, type_, p_, nb, kPressureTypes);
+    Vec grad = Ops::gradient(type_, p_, pMin, nb, k_.n0Gradient, kPressureTypes);
+    // Corrective matrix (Khayyer & Gotoh 2011): exact for linear pressure fields in any particle
+    // arrangement. It removes the spurious shear force of the minimum-pressure term that makes fluid
+    // slide down along walls in still water, and gives surface particles their full support.
+    if (corrected) {
+      const Mat c = Ops::correctionMatrix(type_, nb, k_.n0Gradient, kPressureTypes);
       if (std::abs(c.determinant()) > kMinCorrectionDeterminant) grad = c.inverse() * grad;
     }
     dv_[i] = -scale * grad;
@@ -543,7 +576,7 @@ void MpsSimulation<Dim>::correct(double dt) {
     // Carry the density through the correction: Rho[n+1] = Rho* / det(I + dt grad V'), V' = V[n+1] - V*.
     parallelFor(x_.size(), [&](std::size_t i) {
       if (type_[i] != ParticleType::Fluid) return;
-      const Mat g = Ops::velocityGradient(i, xStar_, dv_, type_, neighbours(i), reGrad_, k_.n0Gradient, kPressureTypes);
+      const Mat g = Ops::velocityGradient(i, type_, dv_, pairs(i), k_.n0Gradient, kPressureTypes);
       rho_[i] = rhoStar_[i] / (Mat::Identity() + dt * g).determinant();
     });
   }

@@ -97,7 +97,7 @@ const std::vector<Section>& schema() {
            {"gamma", Kind::Number, "", "0.01", "Mixed source: weight of the density term.", 0, 1},
            {"compressibility", Kind::Number, "1/Pa", "0", "alpha on the matrix diagonal (Ikeda et al. 2001).", 0, 1e-3},
            {"gradient", Kind::Word, "", "\"corrected\"",
-            "Pressure gradient: minimum-pressure form, corrected (corrective matrix away from the free surface, "
+            "Pressure gradient: minimum-pressure form, corrected (with the corrective matrix, "
             "Khayyer & Gotoh 2011) or standard (Koshizuka & Oka 1996).", -kInf, kInf, false,
             {"corrected", "standard"}},
            {"negative", Kind::Word, "", "\"clamp\"", "Negative pressures after the solve: clamp to 0 or keep.", -kInf,

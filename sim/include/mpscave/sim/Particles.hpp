@@ -3,6 +3,7 @@
 // docs/method.md section 3, written once and used by the simulation and the operator tests alike.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -61,105 +62,112 @@ struct NeighbourRange {
   const std::uint32_t* end() const { return last; }
 };
 
-/// The MPS operators at particle i over the neighbours of the types in `mask` (docs/method.md section 3).
+/// One neighbour j of a particle i within the Laplacian radius, with what every operator needs:
+/// collected once per step and position set, then read by all operators.
+template <int Dim>
+struct Pair {
+  Eigen::Matrix<double, Dim, 1> r;  ///< x_j - x_i, m
+  double r2;                        ///< |r|^2, m^2
+  double wGradient;                 ///< w(|r|) with re_gradient (0 beyond it)
+  double wLaplacian;                ///< w(|r|) with re_laplacian
+  std::uint32_t j;
+};
+
+template <int Dim>
+struct PairRange {
+  const Pair<Dim>* first;
+  const Pair<Dim>* last;
+  const Pair<Dim>* begin() const { return first; }
+  const Pair<Dim>* end() const { return last; }
+};
+
+/// The MPS operators at particle i over its pairs of the types in `mask` (docs/method.md section 3).
 template <int Dim>
 struct Operators {
   using Vec = Eigen::Matrix<double, Dim, 1>;
   using Mat = Eigen::Matrix<double, Dim, Dim>;
+  using Pairs = PairRange<Dim>;
 
-  /// n_i = sum_j w(|r_ij|).
-  static double numberDensity(std::size_t i, const std::vector<Vec>& x, const std::vector<ParticleType>& type,
-                              NeighbourRange nb, double re, TypeMask mask = kAllTypes) {
+  /// Writes the pairs of i among `candidates` that lie within max(reGradient, reLaplacian) to `out`
+  /// (in candidate order); returns the end. Radii in metres.
+  static Pair<Dim>* collectPairs(std::size_t i, const std::vector<Vec>& x, NeighbourRange candidates,
+                                 double reGradient, double reLaplacian, Pair<Dim>* out) {
+    const double reach2 = std::pow(std::max(reGradient, reLaplacian), 2);
+    for (std::uint32_t j : candidates) {
+      const Vec r = x[j] - x[i];
+      const double r2 = r.squaredNorm();
+      if (r2 >= reach2 || r2 == 0.0) continue;
+      const double d = std::sqrt(r2);
+      *out++ = Pair<Dim>{r, r2, weight(d, reGradient), weight(d, reLaplacian), j};
+    }
+    return out;
+  }
+
+  /// n_i = sum_j w(|r_ij|), gradient radius.
+  static double numberDensity(const std::vector<ParticleType>& type, Pairs pairs, TypeMask mask = kAllTypes) {
     double n = 0.0;
-    for (std::uint32_t j : nb)
-      if (maskOf(type[j]) & mask) n += weight((x[j] - x[i]).norm(), re);
+    for (const auto& q : pairs)
+      if (maskOf(type[q.j]) & mask) n += q.wGradient;
     return n;
   }
 
   /// <grad phi>_i = (d/n0) sum_j (phi_j - phiRef) r_ij / |r_ij|^2 w; phiRef = phi_i for the plain gradient,
   /// the neighbourhood minimum for the minimum-pressure gradient.
-  static Vec gradient(std::size_t i, const std::vector<Vec>& x, const std::vector<ParticleType>& type,
-                      const std::vector<double>& phi, double phiRef, NeighbourRange nb, double re, double n0,
-                      TypeMask mask) {
+  static Vec gradient(const std::vector<ParticleType>& type, const std::vector<double>& phi, double phiRef,
+                      Pairs pairs, double n0, TypeMask mask) {
     Vec g = Vec::Zero();
-    for (std::uint32_t j : nb) {
-      if (!(maskOf(type[j]) & mask)) continue;
-      const Vec r = x[j] - x[i];
-      const double r2 = r.squaredNorm();
-      const double w = weight(std::sqrt(r2), re);
-      if (w > 0.0) g += (phi[j] - phiRef) * r * (w / r2);
-    }
+    for (const auto& q : pairs)
+      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) g += (phi[q.j] - phiRef) * (q.wGradient / q.r2) * q.r;
     return g * (Dim / n0);
+  }
+
+  /// Smallest phi among i and its neighbours in `mask` within the gradient radius.
+  static double neighbourhoodMinimum(std::size_t i, const std::vector<ParticleType>& type,
+                                     const std::vector<double>& phi, Pairs pairs, TypeMask mask) {
+    double m = phi[i];
+    for (const auto& q : pairs)
+      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) m = std::min(m, phi[q.j]);
+    return m;
   }
 
   /// (d/n0) sum_j w r_ij r_ij^T / |r_ij|^2: the identity on a full lattice. Its inverse applied to the
   /// gradient makes it exact for linear fields in any arrangement (Khayyer & Gotoh 2011).
-  static Mat correctionMatrix(std::size_t i, const std::vector<Vec>& x, const std::vector<ParticleType>& type,
-                              NeighbourRange nb, double re, double n0, TypeMask mask) {
+  static Mat correctionMatrix(const std::vector<ParticleType>& type, Pairs pairs, double n0, TypeMask mask) {
     Mat m = Mat::Zero();
-    for (std::uint32_t j : nb) {
-      if (!(maskOf(type[j]) & mask)) continue;
-      const Vec r = x[j] - x[i];
-      const double r2 = r.squaredNorm();
-      const double w = weight(std::sqrt(r2), re);
-      if (w > 0.0) m += r * r.transpose() * (w / r2);
-    }
+    for (const auto& q : pairs)
+      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) m += (q.wGradient / q.r2) * q.r * q.r.transpose();
     return m * (Dim / n0);
   }
 
-  /// Smallest phi among i and its neighbours in `mask` within re (for the minimum-pressure gradient).
-  static double neighbourhoodMinimum(std::size_t i, const std::vector<Vec>& x, const std::vector<ParticleType>& type,
-                                     const std::vector<double>& phi, NeighbourRange nb, double re, TypeMask mask) {
-    double m = phi[i];
-    const double re2 = re * re;
-    for (std::uint32_t j : nb)
-      if ((maskOf(type[j]) & mask) && (x[j] - x[i]).squaredNorm() < re2) m = std::min(m, phi[j]);
-    return m;
-  }
-
-  /// Velocity gradient tensor G_ij = d v_i / d x_j, MPS estimate (its trace is the MPS divergence).
-  static Mat velocityGradient(std::size_t i, const std::vector<Vec>& x, const std::vector<Vec>& v,
-                              const std::vector<ParticleType>& type, NeighbourRange nb, double re, double n0,
-                              TypeMask mask) {
+  /// Velocity gradient tensor G_ab = d v_a / d x_b, MPS estimate (its trace is the MPS divergence).
+  static Mat velocityGradient(std::size_t i, const std::vector<ParticleType>& type, const std::vector<Vec>& v,
+                              Pairs pairs, double n0, TypeMask mask) {
     Mat g = Mat::Zero();
-    for (std::uint32_t j : nb) {
-      if (!(maskOf(type[j]) & mask)) continue;
-      const Vec r = x[j] - x[i];
-      const double r2 = r.squaredNorm();
-      const double w = weight(std::sqrt(r2), re);
-      if (w > 0.0) g += (v[j] - v[i]) * r.transpose() * (w / r2);
-    }
+    for (const auto& q : pairs)
+      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0)
+        g += (v[q.j] - v[i]) * ((q.wGradient / q.r2) * q.r.transpose());
     return g * (Dim / n0);
   }
 
-  /// <Lap phi>_i = (2d / (lambda n0)) sum_j (phi_j - phi_i) w, for scalar or vector phi.
+  /// <Lap phi>_i = (2d / (lambda n0)) sum_j (phi_j - phi_i) w, Laplacian radius, for scalar or vector phi.
   template <class T>
-  static T laplacian(std::size_t i, const std::vector<Vec>& x, const std::vector<ParticleType>& type,
-                     const std::vector<T>& phi, NeighbourRange nb, double re, double n0, double lambda,
-                     TypeMask mask) {
+  static T laplacian(std::size_t i, const std::vector<ParticleType>& type, const std::vector<T>& phi, Pairs pairs,
+                     double n0, double lambda, TypeMask mask) {
     T sum = phi[i] - phi[i];
-    for (std::uint32_t j : nb) {
-      if (!(maskOf(type[j]) & mask)) continue;
-      const double w = weight((x[j] - x[i]).norm(), re);
-      if (w > 0.0) sum += (phi[j] - phi[i]) * w;
-    }
+    for (const auto& q : pairs)
+      if ((maskOf(type[q.j]) & mask) && q.wLaplacian > 0.0) sum += (phi[q.j] - phi[i]) * q.wLaplacian;
     return sum * (2.0 * Dim / (lambda * n0));
   }
 
-  /// Offset of the neighbours' centroid from particle i (free-surface test), neighbours within re.
-  static Vec centroidOffset(std::size_t i, const std::vector<Vec>& x, const std::vector<ParticleType>& type,
-                            NeighbourRange nb, double re, TypeMask mask = kAllTypes) {
+  /// Offset of the neighbours' centroid (within the gradient radius) from particle i: free-surface test.
+  static Vec centroidOffset(const std::vector<ParticleType>& type, Pairs pairs, TypeMask mask = kAllTypes) {
     Vec sum = Vec::Zero();
     int count = 0;
-    const double re2 = re * re;
-    for (std::uint32_t j : nb) {
-      if (!(maskOf(type[j]) & mask)) continue;
-      const Vec r = x[j] - x[i];
-      if (r.squaredNorm() < re2) {
-        sum += r;
+    for (const auto& q : pairs)
+      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) {
+        sum += q.r;
         ++count;
       }
-    }
     return count ? Vec(sum / count) : Vec(Vec::Zero());
   }
 };
