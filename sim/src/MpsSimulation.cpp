@@ -304,7 +304,7 @@ void MpsSimulation<Dim>::sortAndListNeighbours(double dt) {
   const double vmax = std::sqrt(parallelMax(x_.size(), [&](std::size_t i) { return v_[i].squaredNorm(); }));
   const double skin = std::clamp(2.5 * dt * (vmax + dt * gravity_.norm()), 0.05 * l0_, 0.5 * l0_);
   listRadius_ = reMax_ + skin;
-  grid_->buildLists(x_, type_, kPressureTypes, listRadius_, nb_);
+  grid_->buildLists(x_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
 }
 
 template <int Dim>
@@ -390,6 +390,11 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
       return;
     }
     const PairRange<Dim> nb = pairs(i);
+    if (nb.first == nb.last && type_[i] == ParticleType::Wall) {  // far from water, no list: not in the system
+      n_[i] = n0;
+      surface_[i] = 0;
+      return;
+    }
     n_[i] = Ops::numberDensity(type_, nb);
     // Free surface: low number density, confirmed for fluid by a one-sided neighbourhood (docs/method.md
     // section 4). Wall particles sit on a lattice: their number density alone is reliable.
@@ -428,7 +433,7 @@ void MpsSimulation<Dim>::removeIsolatedClusters(StepReport& report) {
   role_.assign(n, Role::Excluded);
   parallelFor(n, [&](std::size_t i) {
     if (type_[i] == ParticleType::Dummy) return;
-    if (surface_[i]) {
+    if (surface_[i]) {  // includes wall particles above the water line: they are at P = 0 too
       role_[i] = Role::Dirichlet;
       return;
     }
@@ -617,7 +622,7 @@ StepReport MpsSimulation<Dim>::step(double limit) {
     if (reMax_ + 2.0 * moved > listRadius_) {
       PhaseTimer timer(times_, PhaseTimes::Neighbours);
       listRadius_ = reMax_ + 2.0 * moved + 0.01 * l0_;
-      grid_->buildLists(x_, type_, kPressureTypes, listRadius_, nb_);
+      grid_->buildLists(x_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
       report.neighbourListRebuilt = true;
     }
   }

@@ -58,8 +58,13 @@ void NeighbourGrid<Dim>::computeOrder(const std::vector<Vec>& x, std::vector<std
 
 template <int Dim>
 void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres,
-                                    double radius, NeighbourLists& out) {
+                                    double radius, NeighbourLists& out, TypeMask nearFluidOnly) {
   bin(x);
+  if (nearFluidOnly) {
+    cellHasFluid_.assign(cellStart_.size() - 1, 0);
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if (type[i] == ParticleType::Fluid) cellHasFluid_[static_cast<std::size_t>(cellOfParticle_[i])] = 1;
+  }
   const double r2 = radius * radius;
   const int reach = static_cast<int>(std::ceil(radius / cellSize_));
   const std::size_t n = x.size();
@@ -67,12 +72,32 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
 
   // Visits the candidates of particle i cell by cell; f(j) is called for each j within the radius.
   auto visit = [&](std::size_t i, auto&& f) {
+    const bool onlyNearFluid = (maskOf(type[i]) & nearFluidOnly) != 0;
     Eigen::Matrix<std::int64_t, Dim, 1> c;
     for (int a = 0; a < Dim; ++a) c[a] = static_cast<std::int64_t>((x[i][a] - lower_[a]) / cellSize_);
     Eigen::Matrix<std::int64_t, Dim, 1> lo, hi;
     for (int a = 0; a < Dim; ++a) {
       lo[a] = std::max<std::int64_t>(0, c[a] - reach);
       hi[a] = std::min<std::int64_t>(dims_[a] - 1, c[a] + reach);
+    }
+    if (onlyNearFluid) {
+      // Two list radii around: far enough to see every particle a wet particle's operators touch.
+      Eigen::Matrix<std::int64_t, Dim, 1> wlo, whi;
+      for (int a = 0; a < Dim; ++a) {
+        wlo[a] = std::max<std::int64_t>(0, c[a] - 2 * reach);
+        whi[a] = std::min<std::int64_t>(dims_[a] - 1, c[a] + 2 * reach);
+      }
+      bool wet = false;
+      auto rowWet = [&](std::int64_t base) {
+        for (std::int64_t cx = wlo[0]; cx <= whi[0] && !wet; ++cx) wet = cellHasFluid_[static_cast<std::size_t>(base + cx)];
+      };
+      if constexpr (Dim == 2) {
+        for (std::int64_t cy = wlo[1]; cy <= whi[1]; ++cy) rowWet(cy * dims_[0]);
+      } else {
+        for (std::int64_t cz = wlo[2]; cz <= whi[2]; ++cz)
+          for (std::int64_t cy = wlo[1]; cy <= whi[1]; ++cy) rowWet((cz * dims_[1] + cy) * dims_[0]);
+      }
+      if (!wet) return;
     }
     // Rows along axis 0 are contiguous in cell order: scan each row's cell range in one sweep.
     auto row = [&](std::int64_t base) {

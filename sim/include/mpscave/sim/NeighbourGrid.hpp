@@ -32,9 +32,10 @@ class NeighbourGrid {
   void computeOrder(const std::vector<Vec>& x, std::vector<std::uint32_t>& order);
 
   /// Bins the (already cell-ordered) particles and lists, for every particle whose type is in
-  /// `centres`, all other particles closer than `radius` (m). Parallel (TBB).
+  /// `centres`, all other particles closer than `radius` (m). Particles of the types in `nearFluidOnly`
+  /// get a list only when a cell within reach holds a fluid particle (dry walls need none). Parallel (TBB).
   void buildLists(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres, double radius,
-                  NeighbourLists& out);
+                  NeighbourLists& out, TypeMask nearFluidOnly = 0);
 
   double cellSize() const { return cellSize_; }
 
@@ -47,6 +48,7 @@ class NeighbourGrid {
   Eigen::Matrix<std::int64_t, Dim, 1> dims_;
   std::vector<std::uint32_t> cellStart_;  ///< particles of cell c: cellStart_[c] .. cellStart_[c+1]
   std::vector<std::int64_t> cellOfParticle_;
+  std::vector<std::uint8_t> cellHasFluid_;
 };
 
 }  // namespace mpscave::sim
