@@ -153,9 +153,10 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene) : scene_(scene), l0_(scene
   gravity_ = scene.gravity.head<Dim>();
   domainMin_ = scene.domain.min.head<Dim>();
   domainMax_ = scene.domain.max.head<Dim>();
-  // Cells of the largest radius plus the usual skin; a larger list radius scans two cells out.
   const Vec margin = Vec::Constant(reMax_ + 2 * l0_);
-  grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - margin, domainMax_ + margin, reMax_ + 0.5 * l0_);
+  // Cells of half the largest list radius: fewer candidates per particle than cells of the full radius,
+  // and a cell order closer to lexicographic, which the incomplete Cholesky factor likes (fewer iterations).
+  grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - margin, domainMax_ + margin, 0.5 * (reMax_ + 0.5 * l0_));
   solver_ = makePressureSolver(scene.solver, scene.tolerance, scene.maxIterations);
   generateParticles();
 }
