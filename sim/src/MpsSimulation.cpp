@@ -582,6 +582,10 @@ void MpsSimulation<Dim>::correct(double dt) {
     // Carry the density through the correction: Rho[n+1] = Rho* / det(I + dt grad V'), V' = V[n+1] - V*.
     parallelFor(x_.size(), [&](std::size_t i) {
       if (type_[i] != ParticleType::Fluid) return;
+      if (surface_[i]) {  // P = 0 holds the free surface at rest density; one-sided gradients would drift
+        rho_[i] = scene_.rho0;
+        return;
+      }
       const Mat g = Ops::velocityGradient(i, type_, dv_, pairs(i), k_.n0Gradient, kPressureTypes);
       rho_[i] = rhoStar_[i] / (Mat::Identity() + dt * g).determinant();
     });
