@@ -24,11 +24,12 @@ void Progress::update(double simulated, long long steps, const std::string& deta
     const int width = 30, filled = static_cast<int>(std::round(fraction * width));
     std::string bar(static_cast<std::size_t>(filled), '#');
     bar.resize(width, '-');
-    std::snprintf(text, sizeof(text), "\r[%s] t = %.3f / %.3f s  %.0f steps/s  %.0f s left  %s\033[K", bar.c_str(),
-                  simulated, total_, stepsPerSecond, left, detail.c_str());
+    std::snprintf(text, sizeof(text), "\r[%s] t = %.3f / %.3f s  %.0f steps/s  %.0f s left  %s\033[K",
+                  bar.c_str(), simulated, total_, stepsPerSecond, left, detail.c_str());
   } else {
-    std::snprintf(text, sizeof(text), "progress: t = %.3f / %.3f s (%.0f %%), %.0f steps/s, %.0f s left, %s\n",
-                  simulated, total_, 100 * fraction, stepsPerSecond, left, detail.c_str());
+    std::snprintf(text, sizeof(text),
+                  "progress: t = %.3f / %.3f s (%.0f %%), %.0f steps/s, %.0f s left, %s\n", simulated, total_,
+                  100 * fraction, stepsPerSecond, left, detail.c_str());
   }
   std::fputs(text, stream_);
   std::fflush(stream_);

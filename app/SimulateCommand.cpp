@@ -34,20 +34,24 @@ int runSimulateCommand(const SimulateOptions& options) {
   OutputSeries series(options.out);
   Progress progress(end, stderr);
   char header[256];
-  std::snprintf(header, sizeof(header), "%s: %dD, l0 = %g m, %zu fluid + %zu wall + %zu dummy particles, source %s, %s",
+  std::snprintf(header, sizeof(header),
+                "%s: %dD, l0 = %g m, %zu fluid + %zu wall + %zu dummy particles, source %s, %s",
                 options.scene.c_str(), scene.dimension, scene.l0, sim->particleCount(ParticleType::Fluid),
-                sim->particleCount(ParticleType::Wall), sim->particleCount(ParticleType::Dummy), toString(scene.source),
-                toString(scene.solver));
+                sim->particleCount(ParticleType::Wall), sim->particleCount(ParticleType::Dummy),
+                toString(scene.source), toString(scene.solver));
   if (!options.quiet) progress.line(header);
 
   RunCallbacks callbacks;
   callbacks.onStep = [&](const StepReport& r, const Simulation& s) {
     if (options.quiet) return;
     char detail[128];
-    std::snprintf(detail, sizeof(detail), "dt %.2e s, %d it, res %.1e", r.dt, r.solverIterations, r.solverResidual);
+    std::snprintf(detail, sizeof(detail), "dt %.2e s, %d it, res %.1e", r.dt, r.solverIterations,
+                  r.solverResidual);
     progress.update(s.time(), static_cast<long long>(s.stepCount()), detail);
   };
-  callbacks.onOutput = [&](const Simulation& s, const StepReport& r) { series.write(s.snapshot(), s.diagnostics(), r); };
+  callbacks.onOutput = [&](const Simulation& s, const StepReport& r) {
+    series.write(s.snapshot(), s.diagnostics(), r);
+  };
 
   nlohmann::json summary = {{"scene", options.scene},
                             {"dimension", scene.dimension},
@@ -76,7 +80,8 @@ int runSimulateCommand(const SimulateOptions& options) {
     if (!options.quiet) {
       std::ostringstream s;
       s << "done: " << r.steps << " steps, " << std::setprecision(3) << r.simulatedTime << " s simulated in "
-        << r.wallSeconds << " s, mean " << r.meanIterations << " solver iterations; output in " << options.out;
+        << r.wallSeconds << " s, mean " << r.meanIterations << " solver iterations; output in "
+        << options.out;
       progress.line(s.str());
     }
   } catch (const SimulationFailure& failure) {
@@ -87,12 +92,14 @@ int runSimulateCommand(const SimulateOptions& options) {
                           {"particle", failure.particle()},
                           {"quantity", failure.quantity()}};
     summary["outputs"] = series.count();
-    std::fprintf(stderr, "error: %s\n(the outputs written before the failure, %zu of them, are intact in %s)\n",
+    std::fprintf(stderr,
+                 "error: %s\n(the outputs written before the failure, %zu of them, are intact in %s)\n",
                  failure.what(), series.count(), options.out.c_str());
     code = 4;
   }
   PhaseTimes phases = sim->phaseTimes();
-  for (int p = 0; p < PhaseTimes::Count; ++p) summary["phase_seconds"][PhaseTimes::name(p)] = phases.seconds[p];
+  for (int p = 0; p < PhaseTimes::Count; ++p)
+    summary["phase_seconds"][PhaseTimes::name(p)] = phases.seconds[p];
   writeFileAtomically(options.out + "/summary.json", summary.dump(2) + "\n");
   return code;
 }

@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
   sim->add_option("--out", simulate.out, "Output folder")->required();
   sim->add_option("--until", simulate.until, "Stop at this simulated time (s) instead of the scene's end")
       ->check(CLI::NonNegativeNumber);
-  sim->add_option("--threads", simulate.threads, "Worker threads (default: all cores)")->check(CLI::PositiveNumber);
+  sim->add_option("--threads", simulate.threads, "Worker threads (default: all cores)")
+      ->check(CLI::PositiveNumber);
   sim->add_flag("--quiet", simulate.quiet, "No progress display");
 
   CLI::App* params = app.add_subcommand("scene-params", "Print the scene file parameter table (Markdown)");

@@ -61,12 +61,14 @@ int main(int argc, char** argv) {
   if (only != "2d")
     for (double n : {10000.0, 22000.0, 50000.0}) cases.push_back({"dam_break_3d.json", 3, n});
 
-  std::printf("%-4s %7s %7s %3s %9s %11s %6s |", "dim", "fluid", "total", "thr", "ms/step", "Mpart-st/s", "iters");
+  std::printf("%-4s %7s %7s %3s %9s %11s %6s |", "dim", "fluid", "total", "thr", "ms/step", "Mpart-st/s",
+              "iters");
   for (int p = 0; p < PhaseTimes::Count; ++p) std::printf(" %9.9s", PhaseTimes::name(p));
   std::printf(" | %8s\n", "peak MiB");
   for (const Case& c : cases) {
     for (int threads : threadCounts) {
-      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                                static_cast<std::size_t>(threads));
       Scene scene = loadScene(std::string(MPSCAVE_ASSETS) + "/scenes/" + c.scene);
       scene.l0 = spacingFor(scene, c.fluidTarget);
       scene.tolerance = tolerance;
@@ -79,10 +81,11 @@ int main(int argc, char** argv) {
       for (int k = 0; k < measured; ++k) iterations += sim->step().solverIterations;
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const double fluid = static_cast<double>(sim->particleCount(ParticleType::Fluid));
-      const std::size_t total = sim->particleCount(ParticleType::Fluid) + sim->particleCount(ParticleType::Wall) +
+      const std::size_t total = sim->particleCount(ParticleType::Fluid) +
+                                sim->particleCount(ParticleType::Wall) +
                                 sim->particleCount(ParticleType::Dummy);
-      std::printf("%-4s %7.0f %7zu %3d %9.3f %11.3f %6.1f |", c.dimension == 2 ? "2D" : "3D", fluid, total, threads,
-                  1e3 * seconds / measured, fluid * measured / seconds / 1e6,
+      std::printf("%-4s %7.0f %7zu %3d %9.3f %11.3f %6.1f |", c.dimension == 2 ? "2D" : "3D", fluid, total,
+                  threads, 1e3 * seconds / measured, fluid * measured / seconds / 1e6,
                   static_cast<double>(iterations) / measured);
       const PhaseTimes& after = sim->phaseTimes();
       for (int p = 0; p < PhaseTimes::Count; ++p)
@@ -91,8 +94,9 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }
   }
-  std::printf("(ms per phase per step; Mpart-st/s = million fluid particle-steps per second; peak memory is the\n"
-              " process's so far; tolerance %.0e; measured after %.2f s of simulated collapse)\n",
-              tolerance, warmup);
+  std::printf(
+      "(ms per phase per step; Mpart-st/s = million fluid particle-steps per second; peak memory is the\n"
+      " process's so far; tolerance %.0e; measured after %.2f s of simulated collapse)\n",
+      tolerance, warmup);
   return 0;
 }

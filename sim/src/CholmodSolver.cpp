@@ -29,6 +29,8 @@ class CholmodSolver final : public PressureSolver {
 
 }  // namespace
 
-std::unique_ptr<PressureSolver> makeCholmodSolver() { return std::make_unique<CholmodSolver>(); }
+std::unique_ptr<PressureSolver> makeCholmodSolver() {
+  return std::make_unique<CholmodSolver>();
+}
 
 }  // namespace mpscave::sim

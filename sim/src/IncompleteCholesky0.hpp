@@ -71,7 +71,8 @@ class IncompleteCholesky0 {
         row[k] = s;
       }
       for (int q = b; q < e && col_[q] < i; ++q) d -= row[col_[q]] * row[col_[q]];
-      if (!(d > 0.0)) d = std::abs(row[i]) > 0.0 ? std::abs(row[i]) : 1.0;  // not for an M-matrix; stay usable
+      if (!(d > 0.0))
+        d = std::abs(row[i]) > 0.0 ? std::abs(row[i]) : 1.0;  // not for an M-matrix; stay usable
       diag_[i] = std::sqrt(d);
       for (int q = b; q < e; ++q) {
         val_[q] = col_[q] == i ? diag_[i] : row[col_[q]];

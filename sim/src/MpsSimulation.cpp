@@ -20,7 +20,8 @@
 namespace mpscave::sim {
 
 const char* PhaseTimes::name(int phase) {
-  static const char* names[] = {"neighbours", "number_density", "viscosity", "assembly", "solve", "correction"};
+  static const char* names[] = {"neighbours", "number_density", "viscosity",
+                                "assembly",   "solve",          "correction"};
   return phase >= 0 && phase < Count ? names[phase] : "?";
 }
 
@@ -31,9 +32,10 @@ using Clock = std::chrono::steady_clock;
 /// Runs f(i) for i in [0, n) in parallel (TBB).
 template <class F>
 void parallelFor(std::size_t n, F&& f, std::size_t grain = 256) {
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
-  });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
+                    });
 }
 
 /// Largest value of f(i) over [0, n), in parallel.
@@ -99,7 +101,8 @@ class MpsSimulation final : public Simulation {
     return {first, first + pairCount_[i]};
   }
   [[noreturn]] void fail(std::size_t i, const std::string& quantity, const std::string& detail) const {
-    throw SimulationFailure(step_ + 1, time_, i == kNone ? SimulationFailure::kNoParticle : id_[i], quantity, detail);
+    throw SimulationFailure(step_ + 1, time_, i == kNone ? SimulationFailure::kNoParticle : id_[i], quantity,
+                            detail);
   }
 
   static constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
@@ -128,7 +131,7 @@ class MpsSimulation final : public Simulation {
   // Work arrays of one step.
   std::vector<Vec> xStar_, vStar_, dv_;
   std::vector<double> source_, rhoStar_;
-  std::vector<Pair<Dim>> pairs_;          // pairs of i at nb_.offsets[i] .. + pairCount_[i]
+  std::vector<Pair<Dim>> pairs_;  // pairs of i at nb_.offsets[i] .. + pairCount_[i]
   std::vector<std::uint32_t> pairCount_;
   enum class Role : std::uint8_t { Unknown, Dirichlet, Excluded };
   std::vector<Role> role_;  // in this step's pressure system
@@ -156,7 +159,8 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene) : scene_(scene), l0_(scene
   const Vec margin = Vec::Constant(reMax_ + 2 * l0_);
   // Cells of half the largest list radius: fewer candidates per particle than cells of the full radius,
   // and a cell order closer to lexicographic, which the incomplete Cholesky factor likes (fewer iterations).
-  grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - margin, domainMax_ + margin, 0.5 * (reMax_ + 0.5 * l0_));
+  grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - margin, domainMax_ + margin,
+                                               0.5 * (reMax_ + 0.5 * l0_));
   solver_ = makePressureSolver(scene.solver, scene.tolerance, scene.maxIterations);
   generateParticles();
 }
@@ -211,7 +215,9 @@ void MpsSimulation<Dim>::generateParticles() {
     const double thickness = (t.wallLayers + t.dummyLayers) * l0_;
     auto isOpen = [&](int axis, bool upper) {
       for (Side s : t.open) {
-        const int a = (s == Side::Left || s == Side::Right) ? 0 : (s == Side::Bottom || s == Side::Top) ? Dim - 1 : 1;
+        const int a = (s == Side::Left || s == Side::Right)   ? 0
+                      : (s == Side::Bottom || s == Side::Top) ? Dim - 1
+                                                              : 1;
         const bool u = s == Side::Right || s == Side::Top || s == Side::Back;
         if (a == axis && u == upper) return true;
       }
@@ -273,9 +279,8 @@ void MpsSimulation<Dim>::generateParticles() {
 template <int Dim>
 double MpsSimulation<Dim>::chooseTimeStep() const {
   if (scene_.stepMode == TimeStepMode::Fixed) return scene_.fixedDt;
-  const double vmax = std::sqrt(parallelMax(x_.size(), [&](std::size_t i) {
-    return type_[i] == ParticleType::Fluid ? v_[i].squaredNorm() : 0.0;
-  }));
+  const double vmax = std::sqrt(parallelMax(
+      x_.size(), [&](std::size_t i) { return type_[i] == ParticleType::Fluid ? v_[i].squaredNorm() : 0.0; }));
   double dt = scene_.maxDt;
   if (vmax > 0) dt = std::min(dt, scene_.courant * l0_ / vmax);
   if (scene_.nu > 0) dt = std::min(dt, scene_.viscousNumber * l0_ * l0_ / scene_.nu);
@@ -337,7 +342,8 @@ void MpsSimulation<Dim>::predict(double dt) {
     }
     Vec acc = gravity_;
     if (nu > 0)
-      acc += nu * Ops::template laplacian<Vec>(i, type_, v_, pairs(i), k_.n0Laplacian, k_.lambda, kPressureTypes);
+      acc += nu *
+             Ops::template laplacian<Vec>(i, type_, v_, pairs(i), k_.n0Laplacian, k_.lambda, kPressureTypes);
     vStar_[i] = v_[i] + dt * acc;
     xStar_[i] = x_[i] + dt * vStar_[i];
   });
@@ -391,7 +397,8 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
       return;
     }
     const PairRange<Dim> nb = pairs(i);
-    if (nb.first == nb.last && type_[i] == ParticleType::Wall) {  // far from water, no list: not in the system
+    if (nb.first == nb.last &&
+        type_[i] == ParticleType::Wall) {  // far from water, no list: not in the system
       n_[i] = n0;
       surface_[i] = 0;
       return;
@@ -399,8 +406,8 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
     n_[i] = Ops::numberDensity(type_, nb);
     // Free surface: low number density, confirmed for fluid by a one-sided neighbourhood (docs/method.md
     // section 4). Wall particles sit on a lattice: their number density alone is reliable.
-    surface_[i] = n_[i] < beta * n0 && (type_[i] != ParticleType::Fluid ||
-                                        Ops::centroidOffset(type_, nb).norm() > offsetLimit);
+    surface_[i] = n_[i] < beta * n0 &&
+                  (type_[i] != ParticleType::Fluid || Ops::centroidOffset(type_, nb).norm() > offsetLimit);
     double divergence = 0.0, rhoStar = rho0 * n_[i] / n0;
     if (needGradient) {
       const Mat g = Ops::velocityGradient(i, type_, vStar_, nb, n0, kPressureTypes);
@@ -617,13 +624,15 @@ template <int Dim>
 StepReport MpsSimulation<Dim>::step(double limit) {
   StepReport report;
   double dt = chooseTimeStep();
-  if (limit < std::numeric_limits<double>::infinity()) dt = limit / std::max(1.0, std::ceil(limit / dt - 1e-6));
+  if (limit < std::numeric_limits<double>::infinity())
+    dt = limit / std::max(1.0, std::ceil(limit / dt - 1e-6));
   sortAndListNeighbours(dt);
   predict(dt);
   collide(dt);
   {
     // The lists hold pairs within listRadius_ at U[n]; rebuild if particles moved further than the skin.
-    const double moved = std::sqrt(parallelMax(x_.size(), [&](std::size_t i) { return (xStar_[i] - x_[i]).squaredNorm(); }));
+    const double moved =
+        std::sqrt(parallelMax(x_.size(), [&](std::size_t i) { return (xStar_[i] - x_[i]).squaredNorm(); }));
     if (reMax_ + 2.0 * moved > listRadius_) {
       PhaseTimer timer(times_, PhaseTimes::Neighbours);
       listRadius_ = reMax_ + 2.0 * moved + 0.01 * l0_;

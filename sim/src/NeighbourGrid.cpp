@@ -12,7 +12,8 @@ template <int Dim>
 NeighbourGrid<Dim>::NeighbourGrid(const Vec& lower, const Vec& upper, double cellSize)
     : lower_(lower), cellSize_(cellSize) {
   for (int a = 0; a < Dim; ++a)
-    dims_[a] = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil((upper[a] - lower[a]) / cellSize)) + 1);
+    dims_[a] =
+        std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil((upper[a] - lower[a]) / cellSize)) + 1);
 }
 
 template <int Dim>
@@ -53,12 +54,14 @@ void NeighbourGrid<Dim>::computeOrder(const std::vector<Vec>& x, std::vector<std
   // Counting sort by cell (stable).
   std::vector<std::uint32_t> next(cellStart_.begin(), cellStart_.end() - 1);
   order.resize(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i) order[next[static_cast<std::size_t>(cellOfParticle_[i])]++] = static_cast<std::uint32_t>(i);
+  for (std::size_t i = 0; i < x.size(); ++i)
+    order[next[static_cast<std::size_t>(cellOfParticle_[i])]++] = static_cast<std::uint32_t>(i);
 }
 
 template <int Dim>
-void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres,
-                                    double radius, NeighbourLists& out, TypeMask nearFluidOnly) {
+void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector<ParticleType>& type,
+                                    TypeMask centres, double radius, NeighbourLists& out,
+                                    TypeMask nearFluidOnly) {
   bin(x);
   if (nearFluidOnly) {
     cellHasFluid_.assign(cellStart_.size() - 1, 0);
@@ -89,7 +92,8 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
       }
       bool wet = false;
       auto rowWet = [&](std::int64_t base) {
-        for (std::int64_t cx = wlo[0]; cx <= whi[0] && !wet; ++cx) wet = cellHasFluid_[static_cast<std::size_t>(base + cx)];
+        for (std::int64_t cx = wlo[0]; cx <= whi[0] && !wet; ++cx)
+          wet = cellHasFluid_[static_cast<std::size_t>(base + cx)];
       };
       if constexpr (Dim == 2) {
         for (std::int64_t cy = wlo[1]; cy <= whi[1]; ++cy) rowWet(cy * dims_[0]);

@@ -16,7 +16,8 @@ std::string base64(const std::uint8_t* data, std::size_t size) {
   std::string out;
   out.reserve((size + 2) / 3 * 4);
   for (std::size_t i = 0; i < size; i += 3) {
-    const std::uint32_t b0 = data[i], b1 = i + 1 < size ? data[i + 1] : 0, b2 = i + 2 < size ? data[i + 2] : 0;
+    const std::uint32_t b0 = data[i], b1 = i + 1 < size ? data[i + 1] : 0,
+                        b2 = i + 2 < size ? data[i + 2] : 0;
     const std::uint32_t triple = (b0 << 16) | (b1 << 8) | b2;
     out += table[(triple >> 18) & 63];
     out += table[(triple >> 12) & 63];
@@ -37,9 +38,10 @@ std::string encode(const std::vector<T>& values) {
 }
 
 template <class T>
-void dataArray(std::ostringstream& out, const char* type, const char* name, int components, const std::vector<T>& v) {
-  out << "        <DataArray type=\"" << type << "\" Name=\"" << name << "\" NumberOfComponents=\"" << components
-      << "\" format=\"binary\">\n          " << encode(v) << "\n        </DataArray>\n";
+void dataArray(std::ostringstream& out, const char* type, const char* name, int components,
+               const std::vector<T>& v) {
+  out << "        <DataArray type=\"" << type << "\" Name=\"" << name << "\" NumberOfComponents=\""
+      << components << "\" format=\"binary\">\n          " << encode(v) << "\n        </DataArray>\n";
 }
 
 std::vector<float> flatten(const std::vector<Eigen::Vector3f>& v) {
@@ -69,12 +71,14 @@ std::string toVtu(const Snapshot& s) {
   const std::size_t n = s.size();
   std::ostringstream out;
   out << "<?xml version=\"1.0\"?>\n"
-      << "<!-- mpscave particles: t = " << std::setprecision(10) << s.time << " s, step " << s.step << " -->\n"
-      << "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n"
+      << "<!-- mpscave particles: t = " << std::setprecision(10) << s.time << " s, step " << s.step
+      << " -->\n"
+      << "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" "
+         "header_type=\"UInt32\">\n"
       << "  <UnstructuredGrid>\n"
       << "    <FieldData>\n"
-      << "      <DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">" << s.time
-      << "</DataArray>\n"
+      << "      <DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">"
+      << s.time << "</DataArray>\n"
       << "    </FieldData>\n"
       << "    <Piece NumberOfPoints=\"" << n << "\" NumberOfCells=\"" << n << "\">\n"
       << "      <Points>\n";
@@ -106,7 +110,8 @@ OutputSeries::OutputSeries(std::string directory) : dir_(std::move(directory)), 
 }
 
 const char* OutputSeries::diagnosticsHeader() {
-  return "time,dt,step,solver_iterations,solver_residual,fluid_particles,volume,kinetic_energy,front_x,max_speed\n";
+  return "time,dt,step,solver_iterations,solver_residual,fluid_particles,volume,kinetic_energy,front_x,max_"
+         "speed\n";
 }
 
 void OutputSeries::write(const Snapshot& snapshot, const Diagnostics& d, const StepReport& last) {
@@ -117,16 +122,17 @@ void OutputSeries::write(const Snapshot& snapshot, const Diagnostics& d, const S
   files_.push_back(name);
 
   std::ostringstream row;
-  row << std::setprecision(9) << d.time << ',' << last.dt << ',' << last.step << ',' << last.solverIterations << ','
-      << last.solverResidual << ',' << d.fluidParticles << ',' << d.volume << ',' << d.kineticEnergy << ','
-      << d.frontX << ',' << d.maxSpeed << '\n';
+  row << std::setprecision(9) << d.time << ',' << last.dt << ',' << last.step << ',' << last.solverIterations
+      << ',' << last.solverResidual << ',' << d.fluidParticles << ',' << d.volume << ',' << d.kineticEnergy
+      << ',' << d.frontX << ',' << d.maxSpeed << '\n';
   csv_ += row.str();
   writeFileAtomically(dir_ + "/diagnostics.csv", csv_);
 
   std::ostringstream pvd;
   pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\">\n  <Collection>\n";
   for (std::size_t i = 0; i < files_.size(); ++i)
-    pvd << "    <DataSet timestep=\"" << std::setprecision(10) << times_[i] << "\" file=\"" << files_[i] << "\"/>\n";
+    pvd << "    <DataSet timestep=\"" << std::setprecision(10) << times_[i] << "\" file=\"" << files_[i]
+        << "\"/>\n";
   pvd << "  </Collection>\n</VTKFile>\n";
   writeFileAtomically(dir_ + "/particles.pvd", pvd.str());
 }

@@ -37,7 +37,8 @@ RunSummary runSimulation(Simulation& sim, double until, const RunCallbacks& call
   }
   summary.simulatedTime = sim.time();
   summary.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  summary.meanIterations = summary.steps ? static_cast<double>(iterationSum) / static_cast<double>(summary.steps) : 0.0;
+  summary.meanIterations =
+      summary.steps ? static_cast<double>(iterationSum) / static_cast<double>(summary.steps) : 0.0;
   return summary;
 }
 

@@ -46,14 +46,23 @@ const std::vector<Section>& schema() {
       {"",
        "The scene file's top level.",
        {
-           {"format", Kind::Word, "", "\"mpscave-scene\"", "File type marker.", -kInf, kInf, false, {"mpscave-scene"}},
+           {"format",
+            Kind::Word,
+            "",
+            "\"mpscave-scene\"",
+            "File type marker.",
+            -kInf,
+            kInf,
+            false,
+            {"mpscave-scene"}},
            {"version", Kind::Integer, "", nullptr, "Scene format version; this build reads version 1.", 1, 1},
            {"description", Kind::Text, "", "\"\"", "What the scene shows, for people."},
            {"dimension", Kind::Integer, "", nullptr, "2 or 3.", 2, 3},
            {"l0", Kind::Number, "m", nullptr, "Initial particle spacing.", 0, kInf, true},
            {"rho0", Kind::Number, "kg/m^3", "1000", "Rest density.", 0, kInf, true},
            {"nu", Kind::Number, "m^2/s", "1e-6", "Kinematic viscosity.", 0, 1},
-           {"gravity", Kind::Vector, "m/s^2", "null", "Gravity; default 9.81 down the last axis (y in 2D, z in 3D)."},
+           {"gravity", Kind::Vector, "m/s^2", "null",
+            "Gravity; default 9.81 down the last axis (y in 2D, z in 3D)."},
            {"time", Kind::Object, "", nullptr, "Section: time stepping (see /time)."},
            {"pressure", Kind::Object, "", "{}", "Section: pressure solve (see /pressure)."},
            {"kernel", Kind::Object, "", "{}", "Section: operator radii (see /kernel)."},
@@ -69,39 +78,82 @@ const std::vector<Section>& schema() {
        {
            {"end", Kind::Number, "s", nullptr, "Simulated time at which the run ends.", 0, kInf, true},
            {"output_interval", Kind::Number, "s", "0.02", "Simulated time between outputs.", 0, kInf, true},
-           {"step", Kind::Word, "", "\"adaptive\"", "fixed: dt as given; adaptive: Courant and viscous limits.",
-            -kInf, kInf, false, {"adaptive", "fixed"}},
+           {"step",
+            Kind::Word,
+            "",
+            "\"adaptive\"",
+            "fixed: dt as given; adaptive: Courant and viscous limits.",
+            -kInf,
+            kInf,
+            false,
+            {"adaptive", "fixed"}},
            {"dt", Kind::Number, "s", "0.001", "Step for step = fixed.", 0, kInf, true},
            {"courant", Kind::Number, "", "0.2", "Adaptive: dt <= courant l0 / max speed.", 0, 1, true},
            {"max_dt", Kind::Number, "s", "0.001", "Adaptive: largest step.", 0, kInf, true},
-           {"viscous_number", Kind::Number, "", "0.2", "Adaptive: dt <= viscous_number l0^2 / nu.", 0, 1, true},
+           {"viscous_number", Kind::Number, "", "0.2", "Adaptive: dt <= viscous_number l0^2 / nu.", 0, 1,
+            true},
        }},
       {"/pressure",
        "Pressure Poisson equation and its solve (docs/method.md section 2).",
        {
-           {"source", Kind::Word, "", "\"derived\"",
+           {"source",
+            Kind::Word,
+            "",
+            "\"derived\"",
             "Source term: derived (eq. 37), density (eq. 34, standard MPS), divergence (rho0/dt div V*), "
             "mixed (Tanaka-Masunaga).",
-            -kInf, kInf, false, {"derived", "density", "divergence", "mixed"}},
-           {"density", Kind::Word, "", "\"number-density\"",
-            "Intermediate density Rho*: number-density (rho0 n*/n0) or deformation (eq. 22).", -kInf, kInf, false,
+            -kInf,
+            kInf,
+            false,
+            {"derived", "density", "divergence", "mixed"}},
+           {"density",
+            Kind::Word,
+            "",
+            "\"number-density\"",
+            "Intermediate density Rho*: number-density (rho0 n*/n0) or deformation (eq. 22).",
+            -kInf,
+            kInf,
+            false,
             {"number-density", "deformation"}},
-           {"solver", Kind::Word, "", "\"iccg\"", "iccg (conjugate gradient, incomplete Cholesky) or cholmod (direct).",
-            -kInf, kInf, false, {"iccg", "cholmod"}},
-           {"tolerance", Kind::Number, "", "1e-6", "Relative residual |b - Ax| / |b| the solve must reach.", 0, 0.5,
-            true},
-           {"max_iterations", Kind::Integer, "", "2000", "Iterations before the solve counts as failed.", 1, 1e7},
+           {"solver",
+            Kind::Word,
+            "",
+            "\"iccg\"",
+            "iccg (conjugate gradient, incomplete Cholesky) or cholmod (direct).",
+            -kInf,
+            kInf,
+            false,
+            {"iccg", "cholmod"}},
+           {"tolerance", Kind::Number, "", "1e-6", "Relative residual |b - Ax| / |b| the solve must reach.",
+            0, 0.5, true},
+           {"max_iterations", Kind::Integer, "", "2000", "Iterations before the solve counts as failed.", 1,
+            1e7},
            {"relaxation", Kind::Number, "", "0.3",
             "Derived and density sources: weight of the density deviation (1 = eq. 37 / 34 as written, which "
-            "overshoots and blows up in still water; see README).", 0, 1, true},
+            "overshoots and blows up in still water; see README).",
+            0, 1, true},
            {"gamma", Kind::Number, "", "0.01", "Mixed source: weight of the density term.", 0, 1},
-           {"compressibility", Kind::Number, "1/Pa", "0", "alpha on the matrix diagonal (Ikeda et al. 2001).", 0, 1e-3},
-           {"gradient", Kind::Word, "", "\"corrected\"",
+           {"compressibility", Kind::Number, "1/Pa", "0", "alpha on the matrix diagonal (Ikeda et al. 2001).",
+            0, 1e-3},
+           {"gradient",
+            Kind::Word,
+            "",
+            "\"corrected\"",
             "Pressure gradient: minimum-pressure form, corrected (with the corrective matrix, "
-            "Khayyer & Gotoh 2011) or standard (Koshizuka & Oka 1996).", -kInf, kInf, false,
+            "Khayyer & Gotoh 2011) or standard (Koshizuka & Oka 1996).",
+            -kInf,
+            kInf,
+            false,
             {"corrected", "standard"}},
-           {"negative", Kind::Word, "", "\"clamp\"", "Negative pressures after the solve: clamp to 0 or keep.", -kInf,
-            kInf, false, {"clamp", "keep"}},
+           {"negative",
+            Kind::Word,
+            "",
+            "\"clamp\"",
+            "Negative pressures after the solve: clamp to 0 or keep.",
+            -kInf,
+            kInf,
+            false,
+            {"clamp", "keep"}},
        }},
       {"/kernel",
        "Influence radii of the MPS operators, in units of l0.",
@@ -156,14 +208,22 @@ const std::vector<Section>& schema() {
 
 const char* kindName(Kind k) {
   switch (k) {
-    case Kind::Number: return "number";
-    case Kind::Integer: return "integer";
-    case Kind::Word: return "word";
-    case Kind::WordList: return "list of words";
-    case Kind::Vector: return "vector";
-    case Kind::Text: return "text";
-    case Kind::Object: return "object";
-    case Kind::Array: return "array";
+    case Kind::Number:
+      return "number";
+    case Kind::Integer:
+      return "integer";
+    case Kind::Word:
+      return "word";
+    case Kind::WordList:
+      return "list of words";
+    case Kind::Vector:
+      return "vector";
+    case Kind::Text:
+      return "text";
+    case Kind::Object:
+      return "object";
+    case Kind::Array:
+      return "array";
   }
   return "?";
 }
@@ -174,12 +234,15 @@ std::string joinWords(const std::vector<std::string>& words) {
   return s;
 }
 
-std::string typeName(const json& v) { return v.type_name(); }
+std::string typeName(const json& v) {
+  return v.type_name();
+}
 
 /// Reads one JSON object against its section of the table.
 class SectionReader {
  public:
-  SectionReader(const json& object, std::string pointer, const Section& section, const std::string& file, int dim)
+  SectionReader(const json& object, std::string pointer, const Section& section, const std::string& file,
+                int dim)
       : object_(object), pointer_(std::move(pointer)), section_(section), file_(file), dim_(dim) {
     if (!object_.is_object())
       throw InputError(file_, pointerOr("/"), "expected an object, got " + typeName(object_));
@@ -226,7 +289,8 @@ class SectionReader {
     const json v = value(p);
     if (!v.is_array()) fail(p, "expected a list of words (" + joinWords(p.words) + "), got " + typeName(v));
     std::vector<std::string> out;
-    for (std::size_t i = 0; i < v.size(); ++i) out.push_back(checkWord(p, v[i], at(key) + "/" + std::to_string(i)));
+    for (std::size_t i = 0; i < v.size(); ++i)
+      out.push_back(checkWord(p, v[i], at(key) + "/" + std::to_string(i)));
     return out;
   }
 
@@ -248,7 +312,8 @@ class SectionReader {
     Eigen::Vector3d out = Eigen::Vector3d::Zero();
     for (int i = 0; i < dim_; ++i) {
       if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
-        throw InputError(file_, at(key) + "/" + std::to_string(i), "expected a finite number, got " + typeName(v[i]));
+        throw InputError(file_, at(key) + "/" + std::to_string(i),
+                         "expected a finite number, got " + typeName(v[i]));
       out[i] = v[i].get<double>();
     }
     return out;
@@ -264,11 +329,17 @@ class SectionReader {
   }
   json value(const Param& p) const {
     if (object_.contains(p.key)) return object_[p.key];
-    if (!p.defaultText) throw InputError(file_, at(p.key), std::string("missing required ") + kindName(p.kind) + ": " + p.description);
+    if (!p.defaultText)
+      throw InputError(file_, at(p.key),
+                       std::string("missing required ") + kindName(p.kind) + ": " + p.description);
     return json::parse(p.defaultText);
   }
-  [[noreturn]] void fail(const Param& p, const std::string& what) const { throw InputError(file_, at(p.key), what); }
-  static std::string unitSuffix(const Param& p) { return *p.unit ? std::string(" in ") + p.unit : std::string(); }
+  [[noreturn]] void fail(const Param& p, const std::string& what) const {
+    throw InputError(file_, at(p.key), what);
+  }
+  static std::string unitSuffix(const Param& p) {
+    return *p.unit ? std::string(" in ") + p.unit : std::string();
+  }
   void checkRange(const Param& p, double x, const std::string& where) const {
     const bool below = p.minExclusive ? !(x > p.min) : !(x >= p.min);
     if (!std::isfinite(x) || below || !(x <= p.max)) {
@@ -280,7 +351,8 @@ class SectionReader {
     }
   }
   std::string checkWord(const Param& p, const json& v, const std::string& where) const {
-    if (!v.is_string()) throw InputError(file_, where, "expected a word (" + joinWords(p.words) + "), got " + typeName(v));
+    if (!v.is_string())
+      throw InputError(file_, where, "expected a word (" + joinWords(p.words) + "), got " + typeName(v));
     const auto s = v.get<std::string>();
     if (std::find(p.words.begin(), p.words.end(), s) == p.words.end())
       throw InputError(file_, where, "unknown word \"" + s + "\"; expected one of " + joinWords(p.words));
@@ -374,13 +446,15 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
     s.viscousNumber = r.number("viscous_number");
   }
   {
-    const SectionReader r(root.value("pressure", emptyObject()), "/pressure", section("/pressure"), file, dim);
+    const SectionReader r(root.value("pressure", emptyObject()), "/pressure", section("/pressure"), file,
+                          dim);
     const std::string src = r.word("source");
     s.source = src == "derived"   ? PressureSource::Derived
                : src == "density" ? PressureSource::Density
                : src == "mixed"   ? PressureSource::Mixed
                                   : PressureSource::Divergence;
-    s.densityEstimate = r.word("density") == "deformation" ? DensityEstimate::Deformation : DensityEstimate::NumberDensity;
+    s.densityEstimate =
+        r.word("density") == "deformation" ? DensityEstimate::Deformation : DensityEstimate::NumberDensity;
     s.solver = r.word("solver") == "cholmod" ? SolverKind::Cholmod : SolverKind::Iccg;
     s.tolerance = r.number("tolerance");
     s.maxIterations = r.integer("max_iterations");
@@ -401,7 +475,8 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
     s.surfaceCentroidOffset = r.number("centroid_offset");
   }
   {
-    const SectionReader r(root.value("collision", emptyObject()), "/collision", section("/collision"), file, dim);
+    const SectionReader r(root.value("collision", emptyObject()), "/collision", section("/collision"), file,
+                          dim);
     s.collisionDistance = r.number("distance");
     s.restitution = r.number("restitution");
   }
@@ -412,14 +487,16 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
     for (const auto& w : r.words("open")) {
       const Side side = sideFromWord(w);
       if (dim == 2 && (side == Side::Front || side == Side::Back))
-        throw InputError(file, "/tank/open", "\"" + w + "\" is a 3D side; 2D tanks have left, right, bottom, top");
+        throw InputError(file, "/tank/open",
+                         "\"" + w + "\" is a 3D side; 2D tanks have left, right, bottom, top");
       t.open.push_back(side);
     }
     t.wallLayers = r.integer("wall_layers");
     t.dummyLayers = r.integer("dummy_layers");
     if ((t.wallLayers + t.dummyLayers) * 1.0 < s.reLaplacian)
       throw InputError(file, "/tank/dummy_layers",
-                       "wall_layers + dummy_layers must reach the Laplacian radius (" + std::to_string(s.reLaplacian) +
+                       "wall_layers + dummy_layers must reach the Laplacian radius (" +
+                           std::to_string(s.reLaplacian) +
                            " l0) so that wall particles see full number density");
     s.tank = t;
   }
@@ -439,9 +516,11 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
   }
   {
     const json& obstacles = top.has("obstacles") ? top.raw("obstacles") : json::array();
-    if (!obstacles.is_array()) throw InputError(file, "/obstacles", "expected an array of boxes, got " + typeName(obstacles));
+    if (!obstacles.is_array())
+      throw InputError(file, "/obstacles", "expected an array of boxes, got " + typeName(obstacles));
     for (std::size_t i = 0; i < obstacles.size(); ++i) {
-      const SectionReader r(obstacles[i], "/obstacles/" + std::to_string(i), section("/obstacles/*"), file, dim);
+      const SectionReader r(obstacles[i], "/obstacles/" + std::to_string(i), section("/obstacles/*"), file,
+                            dim);
       s.obstacles.push_back(readBox(r, file, dim));
     }
   }
@@ -479,7 +558,9 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
       Box t = s.tank->inner;
       const Eigen::Vector3d size = t.max - t.min;
       for (Side side : s.tank->open) {
-        const int axis = (side == Side::Left || side == Side::Right) ? 0 : (side == Side::Bottom || side == Side::Top) ? dim - 1 : 1;
+        const int axis = (side == Side::Left || side == Side::Right)   ? 0
+                         : (side == Side::Bottom || side == Side::Top) ? dim - 1
+                                                                       : 1;
         const bool upper = side == Side::Right || side == Side::Top || side == Side::Back;
         (upper ? t.max : t.min)[axis] += (upper ? 1.0 : -1.0) * size[axis];
       }
@@ -529,14 +610,22 @@ std::string sceneParameterTable() {
 
 const char* toString(PressureSource s) {
   switch (s) {
-    case PressureSource::Derived: return "derived";
-    case PressureSource::Density: return "density";
-    case PressureSource::Divergence: return "divergence";
-    case PressureSource::Mixed: return "mixed";
+    case PressureSource::Derived:
+      return "derived";
+    case PressureSource::Density:
+      return "density";
+    case PressureSource::Divergence:
+      return "divergence";
+    case PressureSource::Mixed:
+      return "mixed";
   }
   return "?";
 }
-const char* toString(DensityEstimate d) { return d == DensityEstimate::Deformation ? "deformation" : "number-density"; }
-const char* toString(SolverKind k) { return k == SolverKind::Cholmod ? "cholmod" : "iccg"; }
+const char* toString(DensityEstimate d) {
+  return d == DensityEstimate::Deformation ? "deformation" : "number-density";
+}
+const char* toString(SolverKind k) {
+  return k == SolverKind::Cholmod ? "cholmod" : "iccg";
+}
 
 }  // namespace mpscave::sim

@@ -33,7 +33,8 @@ Result run(const std::string& arguments) {
 class SimulateCommand : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("mpscave_app_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    dir_ = fs::temp_directory_path() /
+           ("mpscave_app_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -99,7 +100,8 @@ TEST_F(SimulateCommand, WritesSeriesDiagnosticsAndSummary) {
   const auto out = dir_ / "out";
   const Result r = run("simulate " + writeScene(kTiny) + " --out " + out.string() + " --threads 1");
   ASSERT_EQ(r.code, 0) << r.output;
-  for (const char* f : {"particles_00000.vtu", "particles_00002.vtu", "particles.pvd", "diagnostics.csv", "summary.json"})
+  for (const char* f :
+       {"particles_00000.vtu", "particles_00002.vtu", "particles.pvd", "diagnostics.csv", "summary.json"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   std::ifstream summary(out / "summary.json");
   std::stringstream text;

@@ -64,12 +64,14 @@ TEST(DamBreak2d, SurgeFrontFollowsMartinMoyce) {
     std::printf("  T %.3f  Z_exp %.3f  Z_sim %.3f  Z_sim(T%+.3f) %.3f\n", t, z,
                 zs[std::lower_bound(ts.begin(), ts.end(), t) - ts.begin()], bestShift,
                 zs[std::lower_bound(ts.begin(), ts.end(), t + bestShift) - ts.begin()]);
-  std::printf("dam break 2D: mean |Z_sim/Z_exp - 1| = %.1f %% unshifted, %.1f %% with the fitted shift dT = %+.3f\n",
-              100 * unshifted, 100 * best, bestShift);
+  std::printf(
+      "dam break 2D: mean |Z_sim/Z_exp - 1| = %.1f %% unshifted, %.1f %% with the fitted shift dT = %+.3f\n",
+      100 * unshifted, 100 * best, bestShift);
   RecordProperty("unshifted_error_percent", std::to_string(100 * unshifted));
   RecordProperty("shifted_error_percent", std::to_string(100 * best));
   RecordProperty("fitted_shift", std::to_string(bestShift));
-  // The simulation leads the experiment (its gate release): one fitted shift |dT| <= 0.35 brings it within 5 %.
+  // The simulation leads the experiment (its gate release): one fitted shift |dT| <= 0.35 brings it within 5
+  // %.
   EXPECT_LE(best, 0.05);
   EXPECT_LE(std::abs(bestShift), 0.35);
   EXPECT_LT(bestShift, 0.0) << "the simulation is expected to lead, not lag, the experiment";

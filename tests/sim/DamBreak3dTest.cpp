@@ -23,5 +23,6 @@ TEST(DamBreak3d, RunsWithoutFailureAndKeepsEveryParticle) {
   EXPECT_EQ(inside, fluid);
   const Diagnostics d = sim->diagnostics();
   EXPECT_GT(d.frontX, scene.fluid[0].box.max[0] + 0.05) << "the column must have collapsed";
-  EXPECT_NEAR(d.volume, static_cast<double>(fluid) * std::pow(scene.l0, 3), 0.03 * fluid * std::pow(scene.l0, 3));
+  EXPECT_NEAR(d.volume, static_cast<double>(fluid) * std::pow(scene.l0, 3),
+              0.03 * fluid * std::pow(scene.l0, 3));
 }

@@ -61,8 +61,8 @@ TEST(Hydrostatic, PressureAndSurfaceSettleToTheExactSolution) {
         ++lower;
       }
       const auto& tank = scene.tank->inner;
-      if (s.positions[i][0] < tank.min[0] || s.positions[i][0] > tank.max[0] || s.positions[i][1] < tank.min[1] ||
-          s.positions[i][1] > tank.max[1])
+      if (s.positions[i][0] < tank.min[0] || s.positions[i][0] > tank.max[0] ||
+          s.positions[i][1] < tank.min[1] || s.positions[i][1] > tank.max[1])
         ++lost;
     }
     bottomRatioSum += bottomP / bottomExact;
@@ -76,9 +76,10 @@ TEST(Hydrostatic, PressureAndSurfaceSettleToTheExactSolution) {
   RecordProperty("mean_bottom_pressure_error_percent", std::to_string(100 * meanBottomError));
   RecordProperty("worst_snapshot_rms_percent", std::to_string(100 * worstRms));
   RecordProperty("worst_surface_motion_percent_of_H", std::to_string(100 * worstSurface / depth));
-  std::printf("still water: mean bottom pressure error %+.2f %%, worst lower-half RMS %.2f %% of rho0 g H, "
-              "free surface moved at most %.3f %% of H, over %d snapshots\n",
-              100 * meanBottomError, 100 * worstRms, 100 * worstSurface / depth, samples);
+  std::printf(
+      "still water: mean bottom pressure error %+.2f %%, worst lower-half RMS %.2f %% of rho0 g H, "
+      "free surface moved at most %.3f %% of H, over %d snapshots\n",
+      100 * meanBottomError, 100 * worstRms, 100 * worstSurface / depth, samples);
   EXPECT_LE(std::abs(meanBottomError), 0.02);
   EXPECT_LE(worstRms, 0.05);
   EXPECT_LE(worstSurface, 0.005 * depth);

@@ -22,7 +22,8 @@ TEST(Kernel, SquareLatticeN0ByHand) {
   EXPECT_NEAR(k.n0Gradient, expected, 1e-12);
   EXPECT_NEAR(k.n0Laplacian, expected, 1e-12);
   // lambda = sum r^2 w / sum w, in m^2.
-  const double sumR2W = l0 * l0 * (4 * 1 * (2.1 - 1) + 4 * 2 * (2.1 / std::sqrt(2.0) - 1) + 4 * 4 * (2.1 / 2 - 1));
+  const double sumR2W =
+      l0 * l0 * (4 * 1 * (2.1 - 1) + 4 * 2 * (2.1 / std::sqrt(2.0) - 1) + 4 * 4 * (2.1 / 2 - 1));
   EXPECT_NEAR(k.lambda, sumR2W / expected, 1e-16);
 }
 

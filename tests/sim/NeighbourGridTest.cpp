@@ -34,7 +34,8 @@ void checkAgainstBruteForce(int count) {
     std::vector<std::uint32_t> expected;
     if (sortedType[i] != ParticleType::Dummy)
       for (int j = 0; j < count; ++j)
-        if (j != i && (sorted[j] - sorted[i]).norm() < radius) expected.push_back(static_cast<std::uint32_t>(j));
+        if (j != i && (sorted[j] - sorted[i]).norm() < radius)
+          expected.push_back(static_cast<std::uint32_t>(j));
     const auto range = lists.of(i);
     std::vector<std::uint32_t> found(range.begin(), range.end());
     EXPECT_TRUE(std::is_sorted(found.begin(), found.end())) << "particle " << i;
@@ -42,8 +43,12 @@ void checkAgainstBruteForce(int count) {
   }
 }
 
-TEST(NeighbourGrid, MatchesBruteForce2D) { checkAgainstBruteForce<2>(600); }
-TEST(NeighbourGrid, MatchesBruteForce3D) { checkAgainstBruteForce<3>(900); }
+TEST(NeighbourGrid, MatchesBruteForce2D) {
+  checkAgainstBruteForce<2>(600);
+}
+TEST(NeighbourGrid, MatchesBruteForce3D) {
+  checkAgainstBruteForce<3>(900);
+}
 
 TEST(NeighbourGrid, CellOrderKeepsNeighboursClose) {
   // After sorting, most listed neighbours sit within a small index distance (memory locality).

@@ -54,21 +54,30 @@ void checkOperators(double re, double reLap) {
   const Vec g = Ops::gradient(lattice.type, linear, linear[i], nb, k.n0Gradient, kAllTypes);
   EXPECT_NEAR((g - slope).norm(), 0.0, 1e-9) << g.transpose();
   // Lap |x|^2 = 2 Dim; the linear part contributes nothing on a symmetric lattice.
-  const double lap = Ops::template laplacian<double>(i, lattice.type, quadratic, nb, k.n0Laplacian, k.lambda, kAllTypes);
+  const double lap =
+      Ops::template laplacian<double>(i, lattice.type, quadratic, nb, k.n0Laplacian, k.lambda, kAllTypes);
   EXPECT_NEAR(lap, 2.0 * Dim, 1e-9);
   const Mat G = Ops::velocityGradient(i, lattice.type, velocity, nb, k.n0Gradient, kAllTypes);
   EXPECT_NEAR((G - velocityGradient).norm(), 0.0, 1e-9) << G;
-  EXPECT_NEAR((Ops::correctionMatrix(lattice.type, nb, k.n0Gradient, kAllTypes) - Mat::Identity()).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((Ops::correctionMatrix(lattice.type, nb, k.n0Gradient, kAllTypes) - Mat::Identity()).norm(),
+              0.0, 1e-9);
   EXPECT_NEAR(Ops::centroidOffset(lattice.type, nb).norm(), 0.0, 1e-12);
   // A corner particle has a one-sided neighbourhood.
-  EXPECT_GT(Ops::centroidOffset(lattice.type, rangeOf(pairsOf(lattice, 0, re * l0, reLap * l0))).norm(), 0.5 * l0);
+  EXPECT_GT(Ops::centroidOffset(lattice.type, rangeOf(pairsOf(lattice, 0, re * l0, reLap * l0))).norm(),
+            0.5 * l0);
 }
 
 }  // namespace
 
-TEST(Operators, Lattice2D) { checkOperators<2>(2.1, 3.1); }
-TEST(Operators, Lattice3D) { checkOperators<3>(2.1, 2.1); }
-TEST(Operators, Lattice3DWideLaplacian) { checkOperators<3>(2.1, 3.1); }
+TEST(Operators, Lattice2D) {
+  checkOperators<2>(2.1, 3.1);
+}
+TEST(Operators, Lattice3D) {
+  checkOperators<3>(2.1, 2.1);
+}
+TEST(Operators, Lattice3DWideLaplacian) {
+  checkOperators<3>(2.1, 3.1);
+}
 
 TEST(Operators, CorrectedGradientIsExactOnADisorderedNeighbourhood) {
   // Jittered positions: the plain MPS gradient of a linear field is off, the corrected one exact.

@@ -30,7 +30,8 @@ Snapshot smallSnapshot() {
 TEST(ParticleOutput, VtuNamesEveryArray) {
   const std::string vtu = toVtu(smallSnapshot());
   EXPECT_EQ(vtu.rfind("<?xml", 0), 0u);
-  for (const char* name : {"position", "velocity", "pressure", "number_density", "surface", "type", "connectivity"})
+  for (const char* name :
+       {"position", "velocity", "pressure", "number_density", "surface", "type", "connectivity"})
     EXPECT_NE(vtu.find(std::string("Name=\"") + name + "\""), std::string::npos) << name;
   EXPECT_NE(vtu.find("NumberOfPoints=\"5\""), std::string::npos);
   EXPECT_NE(vtu.find("</VTKFile>"), std::string::npos);

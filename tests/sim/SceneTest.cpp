@@ -79,7 +79,8 @@ TEST(Scene, WrongType) {
 }
 
 TEST(Scene, UnknownWord) {
-  const auto [pointer, message] = errorOf(edited("\"time\"", "\"pressure\": {\"source\": \"magic\"}, \"time\""));
+  const auto [pointer, message] =
+      errorOf(edited("\"time\"", "\"pressure\": {\"source\": \"magic\"}, \"time\""));
   EXPECT_EQ(pointer, "/pressure/source");
   EXPECT_NE(message.find("\"derived\""), std::string::npos);
 }

@@ -13,9 +13,13 @@
 
 namespace mpscave::sim::test {
 
-inline std::string assetPath(const std::string& relative) { return std::string(MPSCAVE_ASSETS) + "/" + relative; }
+inline std::string assetPath(const std::string& relative) {
+  return std::string(MPSCAVE_ASSETS) + "/" + relative;
+}
 
-inline Scene shippedScene(const std::string& name) { return loadScene(assetPath("scenes/" + name)); }
+inline Scene shippedScene(const std::string& name) {
+  return loadScene(assetPath("scenes/" + name));
+}
 
 /// Rows of a CSV with '#' comments and a header line: pairs of the first two columns.
 inline std::vector<std::pair<double, double>> readCsvPairs(const std::string& path) {

@@ -12,7 +12,9 @@ namespace mpscave::sim {
 class InputError : public std::runtime_error {
  public:
   InputError(std::string file, std::string pointer, const std::string& what)
-      : std::runtime_error(format(file, pointer, what)), file_(std::move(file)), pointer_(std::move(pointer)) {}
+      : std::runtime_error(format(file, pointer, what)),
+        file_(std::move(file)),
+        pointer_(std::move(pointer)) {}
   const std::string& file() const { return file_; }
   const std::string& pointer() const { return pointer_; }
 
@@ -41,9 +43,10 @@ class SimulationFailure : public std::runtime_error {
   const std::string& quantity() const { return quantity_; }
 
  private:
-  static std::string format(std::int64_t step, double time, std::int64_t particle, const std::string& quantity,
-                            const std::string& detail) {
-    std::string s = "simulation failed at step " + std::to_string(step) + " (t = " + std::to_string(time) + " s)";
+  static std::string format(std::int64_t step, double time, std::int64_t particle,
+                            const std::string& quantity, const std::string& detail) {
+    std::string s =
+        "simulation failed at step " + std::to_string(step) + " (t = " + std::to_string(time) + " s)";
     if (particle != kNoParticle) s += ", particle " + std::to_string(particle);
     return s + ", " + quantity + ": " + detail;
   }

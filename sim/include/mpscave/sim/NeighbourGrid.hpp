@@ -14,7 +14,9 @@ namespace mpscave::sim {
 struct NeighbourLists {
   std::vector<std::uint32_t> offsets;
   std::vector<std::uint32_t> indices;
-  NeighbourRange of(std::size_t i) const { return {indices.data() + offsets[i], indices.data() + offsets[i + 1]}; }
+  NeighbourRange of(std::size_t i) const {
+    return {indices.data() + offsets[i], indices.data() + offsets[i + 1]};
+  }
 };
 
 template <int Dim>
@@ -34,8 +36,8 @@ class NeighbourGrid {
   /// Bins the (already cell-ordered) particles and lists, for every particle whose type is in
   /// `centres`, all other particles closer than `radius` (m). Particles of the types in `nearFluidOnly`
   /// get a list only when a cell within reach holds a fluid particle (dry walls need none). Parallel (TBB).
-  void buildLists(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres, double radius,
-                  NeighbourLists& out, TypeMask nearFluidOnly = 0);
+  void buildLists(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres,
+                  double radius, NeighbourLists& out, TypeMask nearFluidOnly = 0);
 
   double cellSize() const { return cellSize_; }
 

@@ -18,12 +18,17 @@ enum class ParticleType : std::uint8_t {
 
 /// Bit mask of particle types an operator sums over.
 using TypeMask = unsigned;
-constexpr TypeMask maskOf(ParticleType t) { return 1u << static_cast<unsigned>(t); }
-constexpr TypeMask kAllTypes = maskOf(ParticleType::Fluid) | maskOf(ParticleType::Wall) | maskOf(ParticleType::Dummy);
+constexpr TypeMask maskOf(ParticleType t) {
+  return 1u << static_cast<unsigned>(t);
+}
+constexpr TypeMask kAllTypes =
+    maskOf(ParticleType::Fluid) | maskOf(ParticleType::Wall) | maskOf(ParticleType::Dummy);
 constexpr TypeMask kPressureTypes = maskOf(ParticleType::Fluid) | maskOf(ParticleType::Wall);
 
 /// MPS weight w(r) = re/r - 1 for 0 < r < re (Koshizuka & Oka 1996). Lengths in any one unit.
-inline double weight(double r, double re) { return (r > 0.0 && r < re) ? re / r - 1.0 : 0.0; }
+inline double weight(double r, double re) {
+  return (r > 0.0 && r < re) ? re / r - 1.0 : 0.0;
+}
 
 /// Reference values from a particle deep inside the initial regular lattice (never hard-coded).
 struct KernelConstants {
@@ -117,7 +122,8 @@ struct Operators {
                       Pairs pairs, double n0, TypeMask mask) {
     Vec g = Vec::Zero();
     for (const auto& q : pairs)
-      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) g += (phi[q.j] - phiRef) * (q.wGradient / q.r2) * q.r;
+      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0)
+        g += (phi[q.j] - phiRef) * (q.wGradient / q.r2) * q.r;
     return g * (Dim / n0);
   }
 
@@ -151,8 +157,8 @@ struct Operators {
 
   /// <Lap phi>_i = (2d / (lambda n0)) sum_j (phi_j - phi_i) w, Laplacian radius, for scalar or vector phi.
   template <class T>
-  static T laplacian(std::size_t i, const std::vector<ParticleType>& type, const std::vector<T>& phi, Pairs pairs,
-                     double n0, double lambda, TypeMask mask) {
+  static T laplacian(std::size_t i, const std::vector<ParticleType>& type, const std::vector<T>& phi,
+                     Pairs pairs, double n0, double lambda, TypeMask mask) {
     T sum = phi[i] - phi[i];
     for (const auto& q : pairs)
       if ((maskOf(type[q.j]) & mask) && q.wLaplacian > 0.0) sum += (phi[q.j] - phi[i]) * q.wLaplacian;

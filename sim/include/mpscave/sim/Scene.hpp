@@ -14,7 +14,10 @@ enum class DensityEstimate { NumberDensity, Deformation };          ///< Rho* fr
 enum class SolverKind { Iccg, Cholmod };
 enum class TimeStepMode { Fixed, Adaptive };
 enum class NegativePressure { Clamp, Keep };
-enum class GradientScheme { Corrected, Standard };  ///< minimum-pressure gradient with / without corrective matrix
+enum class GradientScheme {
+  Corrected,
+  Standard
+};  ///< minimum-pressure gradient with / without corrective matrix
 
 /// Box sides by name. In 2D: left/right = x, bottom/top = y. In 3D: left/right = x, front/back = y,
 /// bottom/top = z (z is up).
@@ -44,19 +47,19 @@ struct Scene {
   int version = 1;
   std::string description;
   int dimension = 2;
-  double l0 = 0.0;    ///< particle spacing, m
-  double rho0 = 1000.0;  ///< rest density, kg/m^3
-  double nu = 1e-6;      ///< kinematic viscosity, m^2/s
+  double l0 = 0.0;                                    ///< particle spacing, m
+  double rho0 = 1000.0;                               ///< rest density, kg/m^3
+  double nu = 1e-6;                                   ///< kinematic viscosity, m^2/s
   Eigen::Vector3d gravity = Eigen::Vector3d::Zero();  ///< m/s^2
 
   // Time stepping
   double endTime = 0.0;         ///< s
   double outputInterval = 0.0;  ///< s
   TimeStepMode stepMode = TimeStepMode::Adaptive;
-  double fixedDt = 1e-3;      ///< s, for TimeStepMode::Fixed
-  double courant = 0.2;       ///< dt <= courant * l0 / max speed
-  double maxDt = 1e-3;        ///< s, upper bound of the adaptive step
-  double viscousNumber = 0.2; ///< dt <= viscousNumber * l0^2 / nu
+  double fixedDt = 1e-3;       ///< s, for TimeStepMode::Fixed
+  double courant = 0.2;        ///< dt <= courant * l0 / max speed
+  double maxDt = 1e-3;         ///< s, upper bound of the adaptive step
+  double viscousNumber = 0.2;  ///< dt <= viscousNumber * l0^2 / nu
 
   // Pressure (process 2)
   PressureSource source = PressureSource::Derived;
@@ -64,9 +67,9 @@ struct Scene {
   SolverKind solver = SolverKind::Iccg;
   double tolerance = 1e-6;  ///< relative residual of the pressure solve
   int maxIterations = 2000;
-  double relaxation = 0.3;        ///< weight of the density deviation in the derived and density sources
-  double gamma = 0.01;            ///< relaxation of the density term in the mixed source
-  double compressibility = 0.0;   ///< alpha, 1/Pa (Ikeda et al. 2001)
+  double relaxation = 0.3;       ///< weight of the density deviation in the derived and density sources
+  double gamma = 0.01;           ///< relaxation of the density term in the mixed source
+  double compressibility = 0.0;  ///< alpha, 1/Pa (Ikeda et al. 2001)
   NegativePressure negativePressure = NegativePressure::Clamp;
   GradientScheme gradient = GradientScheme::Corrected;
 

@@ -16,21 +16,22 @@ namespace mpscave::sim {
 /// What one step did.
 struct StepReport {
   std::int64_t step = 0;
-  double time = 0.0;          ///< s, after the step
-  double dt = 0.0;            ///< s, the step used
+  double time = 0.0;  ///< s, after the step
+  double dt = 0.0;    ///< s, the step used
   int solverIterations = 0;
   double solverResidual = 0.0;
-  std::size_t unknowns = 0;            ///< rows of the pressure system
-  std::size_t surfaceParticles = 0;    ///< Dirichlet (P = 0) particles
-  std::size_t isolatedParticles = 0;   ///< in clusters without a Dirichlet particle: set to P = 0, not solved
-  bool neighbourListRebuilt = false;   ///< particles moved further than the list's skin and it was rebuilt
+  std::size_t unknowns = 0;           ///< rows of the pressure system
+  std::size_t surfaceParticles = 0;   ///< Dirichlet (P = 0) particles
+  std::size_t isolatedParticles = 0;  ///< in clusters without a Dirichlet particle: set to P = 0, not solved
+  bool neighbourListRebuilt = false;  ///< particles moved further than the list's skin and it was rebuilt
 };
 
 /// Whole-state figures for the diagnostics file.
 struct Diagnostics {
   double time = 0.0;
   std::size_t fluidParticles = 0;
-  double volume = 0.0;  ///< sum over fluid of l0^d n0 / max(n_i, n0), m^3 (m^2 in 2D): shrinks under compression
+  double volume =
+      0.0;  ///< sum over fluid of l0^d n0 / max(n_i, n0), m^3 (m^2 in 2D): shrinks under compression
   double kineticEnergy = 0.0;  ///< J (J/m in 2D), with particle mass rho0 l0^d
   double frontX = 0.0;         ///< largest x of a fluid particle centre, m (the surge front)
   double maxSpeed = 0.0;       ///< m/s

@@ -15,9 +15,9 @@ namespace mpscave::sim {
 /// 2D simulations store z = 0. Owned by value; safe to share between threads once built.
 struct Snapshot {
   int dimension = 2;
-  double time = 0.0;    ///< s
+  double time = 0.0;  ///< s
   std::int64_t step = 0;
-  double l0 = 0.0;      ///< m
+  double l0 = 0.0;                          ///< m
   std::vector<Eigen::Vector3f> positions;   ///< m
   std::vector<Eigen::Vector3f> velocities;  ///< m/s
   std::vector<ParticleType> types;
