@@ -64,10 +64,38 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
                                     TypeMask nearFluidOnly) {
   bin(x);
   if (nearFluidOnly) {
+    // Cells within two list radii of a cell holding fluid: far enough to see every particle a wet
+    // particle's operators touch. A separable dilation, one pass per axis.
     cellHasFluid_.assign(cellStart_.size() - 1, 0);
     for (std::size_t i = 0; i < x.size(); ++i)
       if (type[i] == ParticleType::Fluid) cellHasFluid_[static_cast<std::size_t>(cellOfParticle_[i])] = 1;
+    const std::int64_t grow = 2 * static_cast<std::int64_t>(std::ceil(radius / cellSize_));
+    std::vector<std::uint8_t> next(cellHasFluid_.size());
+    std::int64_t stride = 1;
+    for (int a = 0; a < Dim; ++a) {
+      const std::int64_t n = dims_[a];
+      const auto cells = static_cast<std::int64_t>(cellHasFluid_.size());
+      // Each line along axis a: distance to the last fluid cell seen, forward then backward.
+      for (std::int64_t start = 0; start < cells; ++start) {
+        if ((start / stride) % n != 0) continue;
+        std::int64_t since = grow + 1;
+        for (std::int64_t k = 0; k < n; ++k) {
+          const auto c = static_cast<std::size_t>(start + k * stride);
+          since = cellHasFluid_[c] ? 0 : since + 1;
+          next[c] = since <= grow;
+        }
+        since = grow + 1;
+        for (std::int64_t k = n - 1; k >= 0; --k) {
+          const auto c = static_cast<std::size_t>(start + k * stride);
+          since = cellHasFluid_[c] ? 0 : since + 1;
+          next[c] = next[c] || since <= grow;
+        }
+      }
+      cellHasFluid_.swap(next);
+      stride *= n;
+    }
   }
+
   const double r2 = radius * radius;
   const int reach = static_cast<int>(std::ceil(radius / cellSize_));
   const std::size_t n = x.size();
@@ -83,26 +111,7 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
       lo[a] = std::max<std::int64_t>(0, c[a] - reach);
       hi[a] = std::min<std::int64_t>(dims_[a] - 1, c[a] + reach);
     }
-    if (onlyNearFluid) {
-      // Two list radii around: far enough to see every particle a wet particle's operators touch.
-      Eigen::Matrix<std::int64_t, Dim, 1> wlo, whi;
-      for (int a = 0; a < Dim; ++a) {
-        wlo[a] = std::max<std::int64_t>(0, c[a] - 2 * reach);
-        whi[a] = std::min<std::int64_t>(dims_[a] - 1, c[a] + 2 * reach);
-      }
-      bool wet = false;
-      auto rowWet = [&](std::int64_t base) {
-        for (std::int64_t cx = wlo[0]; cx <= whi[0] && !wet; ++cx)
-          wet = cellHasFluid_[static_cast<std::size_t>(base + cx)];
-      };
-      if constexpr (Dim == 2) {
-        for (std::int64_t cy = wlo[1]; cy <= whi[1]; ++cy) rowWet(cy * dims_[0]);
-      } else {
-        for (std::int64_t cz = wlo[2]; cz <= whi[2]; ++cz)
-          for (std::int64_t cy = wlo[1]; cy <= whi[1]; ++cy) rowWet((cz * dims_[1] + cy) * dims_[0]);
-      }
-      if (!wet) return;
-    }
+    if (onlyNearFluid && !cellHasFluid_[static_cast<std::size_t>(cellOf(x[i]))]) return;
     // Rows along axis 0 are contiguous in cell order: scan each row's cell range in one sweep.
     auto row = [&](std::int64_t base) {
       const std::uint32_t b = cellStart_[static_cast<std::size_t>(base + lo[0])];
