@@ -106,8 +106,10 @@ class MpsSimulation final : public Simulation {
   }
 
   static constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
-  /// Below this (1 on a full lattice) the neighbourhood is too one-sided to invert the correction.
-  static constexpr double kMinCorrectionDeterminant = 1e-3;
+  /// Below this determinant (1 on a full lattice) the neighbourhood is too one-sided for the corrective
+  /// matrix: its inverse would amplify noise (seen as spray shot out of tank corners in 3D); the
+  /// uncorrected gradient is used there.
+  static constexpr double kMinCorrectionDeterminant = 0.3;
 
   Scene scene_;
   double l0_;
