@@ -21,9 +21,6 @@ int runSimulateCommand(const SimulateOptions& options) {
   using namespace mpscave::sim;
   // Everything that can reject the input happens before the output folder exists.
   const Scene scene = loadScene(options.scene);
-  if (options.until > scene.endTime)
-    throw InputError(options.scene, "/time/end",
-                     "--until " + std::to_string(options.until) + " s is beyond the scene's end time");
   std::unique_ptr<tbb::global_control> threads;
   if (options.threads > 0)
     threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,

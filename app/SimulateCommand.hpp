@@ -8,7 +8,7 @@ namespace mpscave::app {
 struct SimulateOptions {
   std::string scene;
   std::string out;
-  double until = -1.0;  ///< s; negative: the scene's end time
+  double until = -1.0;  ///< s; negative: the scene's end time (may lie beyond it)
   int threads = 0;      ///< 0: all cores
   bool quiet = false;
 };
