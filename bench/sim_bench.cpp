@@ -1,6 +1,6 @@
 // Simulation speed: ms per step, particle-steps per second and the time per phase, for the 2D and 3D
 // dam breaks at several resolutions, with 1 and 2 threads. Prints a table; asserts nothing.
-//   mpscave_bench_sim [--threads 1,2] [--steps 100] [--only 2d|3d] [--tolerance 1e-6]
+//   mpscave_bench_sim [--threads 1,2] [--steps 100] [--only 2d|3d] [--tolerance 1e-6] [--solver iccg,cholmod]
 
 #include <sys/resource.h>
 #include <tbb/global_control.h>
@@ -48,11 +48,15 @@ int main(int argc, char** argv) {
   std::string only;
   double tolerance = 1e-6;
   double warmup = 0.05;
+  std::vector<std::string> solvers{"iccg"};
   app.add_option("--threads", threadCounts, "Thread counts to run")->delimiter(',');
   app.add_option("--steps", steps, "Measured steps per case (3D uses a quarter)");
   app.add_option("--only", only, "2d or 3d");
   app.add_option("--tolerance", tolerance, "Relative tolerance of the pressure solve");
   app.add_option("--warmup", warmup, "Simulated seconds before measuring (the collapse under way)");
+  app.add_option("--solver", solvers, "Pressure solvers to compare side by side: iccg, cholmod")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"iccg", "cholmod"}));
   CLI11_PARSE(app, argc, argv);
 
   std::vector<Case> cases;
@@ -61,38 +65,41 @@ int main(int argc, char** argv) {
   if (only != "2d")
     for (double n : {10000.0, 22000.0, 50000.0}) cases.push_back({"dam_break_3d.json", 3, n});
 
-  std::printf("%-4s %7s %7s %3s %9s %11s %6s |", "dim", "fluid", "total", "thr", "ms/step", "Mpart-st/s",
-              "iters");
+  std::printf("%-4s %-7s %7s %7s %3s %9s %11s %6s |", "dim", "solver", "fluid", "total", "thr", "ms/step",
+              "Mpart-st/s", "iters");
   for (int p = 0; p < PhaseTimes::Count; ++p) std::printf(" %9.9s", PhaseTimes::name(p));
   std::printf(" | %8s\n", "peak MiB");
   for (const Case& c : cases) {
-    for (int threads : threadCounts) {
-      tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
-                                static_cast<std::size_t>(threads));
-      Scene scene = loadScene(std::string(MPSCAVE_ASSETS) + "/scenes/" + c.scene);
-      scene.l0 = spacingFor(scene, c.fluidTarget);
-      scene.tolerance = tolerance;
-      auto sim = Simulation::create(scene);
-      runSimulation(*sim, warmup, {});
-      const PhaseTimes before = sim->phaseTimes();
-      const int measured = c.dimension == 3 ? std::max(10, steps / 4) : steps;
-      long long iterations = 0;
-      const auto start = std::chrono::steady_clock::now();
-      for (int k = 0; k < measured; ++k) iterations += sim->step().solverIterations;
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      const double fluid = static_cast<double>(sim->particleCount(ParticleType::Fluid));
-      const std::size_t total = sim->particleCount(ParticleType::Fluid) +
-                                sim->particleCount(ParticleType::Wall) +
-                                sim->particleCount(ParticleType::Dummy);
-      std::printf("%-4s %7.0f %7zu %3d %9.3f %11.3f %6.1f |", c.dimension == 2 ? "2D" : "3D", fluid, total,
-                  threads, 1e3 * seconds / measured, fluid * measured / seconds / 1e6,
-                  static_cast<double>(iterations) / measured);
-      const PhaseTimes& after = sim->phaseTimes();
-      for (int p = 0; p < PhaseTimes::Count; ++p)
-        std::printf(" %9.3f", 1e3 * (after.seconds[p] - before.seconds[p]) / measured);
-      std::printf(" | %8.1f\n", peakMemoryMiB());
-      std::fflush(stdout);
-    }
+    for (const std::string& solver : solvers)
+      for (int threads : threadCounts) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                                  static_cast<std::size_t>(threads));
+        Scene scene = loadScene(std::string(MPSCAVE_ASSETS) + "/scenes/" + c.scene);
+        scene.l0 = spacingFor(scene, c.fluidTarget);
+        scene.tolerance = tolerance;
+        scene.solver = solver == "cholmod" ? SolverKind::Cholmod : SolverKind::Iccg;
+        auto sim = Simulation::create(scene);
+        runSimulation(*sim, warmup, {});
+        const PhaseTimes before = sim->phaseTimes();
+        const int measured = c.dimension == 3 ? std::max(10, steps / 4) : steps;
+        long long iterations = 0;
+        const auto start = std::chrono::steady_clock::now();
+        for (int k = 0; k < measured; ++k) iterations += sim->step().solverIterations;
+        const double seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        const double fluid = static_cast<double>(sim->particleCount(ParticleType::Fluid));
+        const std::size_t total = sim->particleCount(ParticleType::Fluid) +
+                                  sim->particleCount(ParticleType::Wall) +
+                                  sim->particleCount(ParticleType::Dummy);
+        std::printf("%-4s %-7s %7.0f %7zu %3d %9.3f %11.3f %6.1f |", c.dimension == 2 ? "2D" : "3D",
+                    solver.c_str(), fluid, total, threads, 1e3 * seconds / measured,
+                    fluid * measured / seconds / 1e6, static_cast<double>(iterations) / measured);
+        const PhaseTimes& after = sim->phaseTimes();
+        for (int p = 0; p < PhaseTimes::Count; ++p)
+          std::printf(" %9.3f", 1e3 * (after.seconds[p] - before.seconds[p]) / measured);
+        std::printf(" | %8.1f\n", peakMemoryMiB());
+        std::fflush(stdout);
+      }
   }
   std::printf(
       "(ms per phase per step; Mpart-st/s = million fluid particle-steps per second; peak memory is the\n"
