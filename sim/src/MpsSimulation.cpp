@@ -88,7 +88,7 @@ class MpsSimulation final : public Simulation {
   void predict(double dt);
   void collide(double dt);
   void computeSourceAndSurface(double dt);
-  void removeIsolatedClusters(StepReport& report);
+  void assignPressureRoles(StepReport& report);
   void assemble(double dt);
   void solve(StepReport& report);
   void correct(double dt);
@@ -273,7 +273,7 @@ void MpsSimulation<Dim>::generateParticles() {
   p_.assign(n, 0.0);
   n_.assign(n, 0.0);
   rho_.assign(n, scene_.rho0);
-  surface_.assign(n, 0);
+  surface_.assign(n, 0);  // recomputed every step before use, so never permuted
   for (std::size_t i = 0; i < n; ++i)
     if (!grid_->contains(x_[i])) fail(i, "position", "initial particle outside the domain");
 }
@@ -307,7 +307,6 @@ void MpsSimulation<Dim>::sortAndListNeighbours(double dt) {
   permute(rho_);
   permute(type_);
   permute(id_);
-  permute(surface_);
   // The list radius covers the pairs that can come within reach during this step.
   const double vmax = std::sqrt(parallelMax(x_.size(), [&](std::size_t i) { return v_[i].squaredNorm(); }));
   const double skin = std::clamp(2.5 * dt * (vmax + dt * gravity_.norm()), 0.05 * l0_, 0.5 * l0_);
@@ -436,7 +435,7 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
 }
 
 template <int Dim>
-void MpsSimulation<Dim>::removeIsolatedClusters(StepReport& report) {
+void MpsSimulation<Dim>::assignPressureRoles(StepReport& report) {
   // Roles in this step's pressure system. Surface particles are Dirichlet (P = 0). Wall particles with
   // no fluid within the Laplacian radius take no part, like dummies: they touch no fluid operator.
   const std::size_t n = x_.size();
@@ -643,7 +642,7 @@ StepReport MpsSimulation<Dim>::step(double limit) {
     }
   }
   computeSourceAndSurface(dt);
-  removeIsolatedClusters(report);
+  assignPressureRoles(report);
   assemble(dt);
   solve(report);
   correct(dt);
