@@ -41,6 +41,7 @@ set_target_properties(SuiteSparse::cholmod PROPERTIES IMPORTED_LOCATION "${CHOLM
                                                       INTERFACE_INCLUDE_DIRECTORIES "${CHOLMOD_INCLUDE_DIR}")
 
 add_subdirectory(sim)
+add_subdirectory(render)
 add_subdirectory(app)
 
 if(MPSCAVE_BUILD_TESTS)

@@ -2,3 +2,6 @@
 add_executable(mpscave_bench_sim sim_bench.cpp)
 target_link_libraries(mpscave_bench_sim PRIVATE mpscave_sim mpscave_warnings TBB::tbb CLI11::CLI11)
 target_compile_definitions(mpscave_bench_sim PRIVATE MPSCAVE_ASSETS="${PROJECT_SOURCE_DIR}/assets")
+
+add_executable(mpscave_bench_surface surface_bench.cpp)
+target_link_libraries(mpscave_bench_surface PRIVATE mpscave_render mpscave_warnings TBB::tbb CLI11::CLI11)

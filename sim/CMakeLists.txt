@@ -1,5 +1,5 @@
 # mpscave_sim: the MPS simulation. No GL; third-party headers only in its .cpp files (Eigen excepted).
-add_library(mpscave_sim
+add_library(mpscave_sim STATIC
   src/Scene.cpp
   src/NeighbourGrid.cpp
   src/MpsSimulation.cpp

@@ -6,6 +6,7 @@ MPSCAVE_PACKAGES=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev libsuitesparse-dev libtbb-dev
   nlohmann-json3-dev libcli11-dev
+  libopenvdb-dev libboost-dev libboost-iostreams-dev
   libgtest-dev libbenchmark-dev
 )
 

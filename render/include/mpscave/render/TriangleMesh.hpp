@@ -1,0 +1,45 @@
+#pragma once
+// An indexed triangle mesh with per-vertex normals, laid out for GL vertex and index buffers.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace mpscave::render {
+
+/// Triangles wind counter-clockwise seen from outside (the side the normals point to).
+struct TriangleMesh {
+  std::vector<Eigen::Vector3f> positions;  ///< m
+  std::vector<Eigen::Vector3f> normals;    ///< unit, outward; one per position
+  std::vector<std::uint32_t> indices;      ///< three per triangle
+
+  std::size_t vertexCount() const { return positions.size(); }
+  std::size_t triangleCount() const { return indices.size() / 3; }
+  bool empty() const { return indices.empty(); }
+};
+
+/// Volume enclosed by a closed mesh (divergence theorem), m^3; positive when faces wind outward.
+double enclosedVolume(const TriangleMesh& mesh);
+
+struct TopologyDefects {
+  std::size_t openEdges = 0;          ///< edges not shared by exactly two triangles
+  std::size_t inconsistentEdges = 0;  ///< edges used twice in the same direction (winding flips)
+  bool closedAndConsistent() const { return openEdges == 0 && inconsistentEdges == 0; }
+};
+TopologyDefects topologyDefects(const TriangleMesh& mesh);
+
+/// Binary little-endian PLY: float x y z nx ny nz per vertex, uchar/uint face lists. Written atomically.
+void writePly(const TriangleMesh& mesh, const std::string& path);
+
+/// Wavefront OBJ with `v`, `vn` and `f a//a b//b c//c` lines. Written atomically.
+void writeObj(const TriangleMesh& mesh, const std::string& path);
+
+/// Reads a PLY written by writePly (binary little-endian or ASCII, vertex x y z [nx ny nz], triangle
+/// faces). Throws std::runtime_error naming the file and what is wrong.
+TriangleMesh readPly(const std::string& path);
+
+/// Writes by extension: .ply or .obj. Throws std::invalid_argument for any other extension.
+void writeMesh(const TriangleMesh& mesh, const std::string& path);
+
+}  // namespace mpscave::render

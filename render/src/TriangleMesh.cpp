@@ -1,0 +1,172 @@
+// Mesh measures and files: binary PLY (read and written) and OBJ (written).
+
+#include <Eigen/Geometry>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "mpscave/render/TriangleMesh.hpp"
+#include "mpscave/sim/ParticleOutput.hpp"
+
+namespace mpscave::render {
+namespace {
+
+template <class T>
+void append(std::string& out, const T& value) {
+  out.append(reinterpret_cast<const char*>(&value), sizeof(T));
+}
+
+bool endsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+}  // namespace
+
+double enclosedVolume(const TriangleMesh& m) {
+  double v = 0.0;
+  for (std::size_t t = 0; t < m.triangleCount(); ++t) {
+    const Eigen::Vector3d a = m.positions[m.indices[3 * t]].cast<double>();
+    const Eigen::Vector3d b = m.positions[m.indices[3 * t + 1]].cast<double>();
+    const Eigen::Vector3d c = m.positions[m.indices[3 * t + 2]].cast<double>();
+    v += a.dot(b.cross(c)) / 6.0;
+  }
+  return v;
+}
+
+TopologyDefects topologyDefects(const TriangleMesh& m) {
+  std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;
+  for (std::size_t t = 0; t < m.triangleCount(); ++t)
+    for (int k = 0; k < 3; ++k) ++directed[{m.indices[3 * t + k], m.indices[3 * t + (k + 1) % 3]}];
+  TopologyDefects d;
+  for (const auto& [edge, count] : directed) {
+    if (count > 1) ++d.inconsistentEdges;
+    const auto reverse = directed.find({edge.second, edge.first});
+    if (reverse == directed.end() || reverse->second != count) ++d.openEdges;
+  }
+  return d;
+}
+
+void writePly(const TriangleMesh& mesh, const std::string& path) {
+  std::ostringstream header;
+  header << "ply\nformat binary_little_endian 1.0\ncomment mpscave water surface\n"
+         << "element vertex " << mesh.vertexCount() << "\n"
+         << "property float x\nproperty float y\nproperty float z\n"
+         << "property float nx\nproperty float ny\nproperty float nz\n"
+         << "element face " << mesh.triangleCount() << "\n"
+         << "property list uchar uint vertex_indices\nend_header\n";
+  std::string out = header.str();
+  out.reserve(out.size() + mesh.vertexCount() * 24 + mesh.triangleCount() * 13);
+  for (std::size_t i = 0; i < mesh.vertexCount(); ++i) {
+    for (int a = 0; a < 3; ++a) append(out, mesh.positions[i][a]);
+    for (int a = 0; a < 3; ++a) append(out, mesh.normals[i][a]);
+  }
+  for (std::size_t t = 0; t < mesh.triangleCount(); ++t) {
+    append(out, std::uint8_t{3});
+    for (int k = 0; k < 3; ++k) append(out, mesh.indices[3 * t + k]);
+  }
+  sim::writeFileAtomically(path, out);
+}
+
+void writeObj(const TriangleMesh& mesh, const std::string& path) {
+  std::ostringstream out;
+  out << "# mpscave water surface: " << mesh.vertexCount() << " vertices, " << mesh.triangleCount()
+      << " triangles\n";
+  for (const auto& p : mesh.positions) out << "v " << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+  for (const auto& n : mesh.normals) out << "vn " << n.x() << ' ' << n.y() << ' ' << n.z() << '\n';
+  for (std::size_t t = 0; t < mesh.triangleCount(); ++t) {
+    out << 'f';
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = mesh.indices[3 * t + k] + 1;
+      out << ' ' << v << "//" << v;
+    }
+    out << '\n';
+  }
+  sim::writeFileAtomically(path, out.str());
+}
+
+void writeMesh(const TriangleMesh& mesh, const std::string& path) {
+  if (endsWith(path, ".ply"))
+    writePly(mesh, path);
+  else if (endsWith(path, ".obj"))
+    writeObj(mesh, path);
+  else
+    throw std::invalid_argument("cannot write mesh " + path + ": expected a .ply or .obj file name");
+}
+
+TriangleMesh readPly(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open mesh file");
+  auto fail = [&](const std::string& what) -> void { throw std::runtime_error(path + ": " + what); };
+  std::string line;
+  std::getline(in, line);
+  if (line != "ply") fail("not a PLY file");
+  bool binary = false;
+  std::size_t vertices = 0, faces = 0, vertexProps = 0;
+  std::string element;
+  while (std::getline(in, line)) {
+    std::istringstream words(line);
+    std::string word;
+    words >> word;
+    if (word == "format") {
+      std::string kind;
+      words >> kind;
+      if (kind == "binary_little_endian")
+        binary = true;
+      else if (kind != "ascii")
+        fail("unsupported PLY format " + kind);
+    } else if (word == "element") {
+      std::size_t count = 0;
+      words >> element >> count;
+      if (element == "vertex") vertices = count;
+      if (element == "face") faces = count;
+    } else if (word == "property" && element == "vertex") {
+      std::string type;
+      words >> type;
+      if (type != "float") fail("vertex properties must be float");
+      ++vertexProps;
+    } else if (word == "end_header") {
+      break;
+    }
+  }
+  if (vertexProps != 3 && vertexProps != 6) fail("expected vertex x y z [nx ny nz]");
+  TriangleMesh mesh;
+  mesh.positions.resize(vertices);
+  mesh.normals.assign(vertices, Eigen::Vector3f::Zero());
+  mesh.indices.resize(3 * faces);
+  for (std::size_t i = 0; i < vertices; ++i) {
+    float v[6] = {0, 0, 0, 0, 0, 0};
+    if (binary)
+      in.read(reinterpret_cast<char*>(v), static_cast<std::streamsize>(vertexProps * sizeof(float)));
+    else
+      for (std::size_t k = 0; k < vertexProps; ++k) in >> v[k];
+    mesh.positions[i] = {v[0], v[1], v[2]};
+    mesh.normals[i] = {v[3], v[4], v[5]};
+  }
+  for (std::size_t t = 0; t < faces; ++t) {
+    std::uint32_t count = 0;
+    if (binary) {
+      std::uint8_t c = 0;
+      in.read(reinterpret_cast<char*>(&c), 1);
+      count = c;
+    } else {
+      in >> count;
+    }
+    if (!in) fail("file ends before its " + std::to_string(faces) + " faces");
+    if (count != 3) fail("face " + std::to_string(t) + " is not a triangle");
+    for (int k = 0; k < 3; ++k) {
+      std::uint32_t idx = 0;
+      if (binary)
+        in.read(reinterpret_cast<char*>(&idx), sizeof(idx));
+      else
+        in >> idx;
+      if (idx >= vertices) fail("face " + std::to_string(t) + " names vertex " + std::to_string(idx));
+      mesh.indices[3 * t + k] = idx;
+    }
+  }
+  if (!in) fail("file ends before its " + std::to_string(faces) + " faces");
+  return mesh;
+}
+
+}  // namespace mpscave::render

@@ -1,0 +1,258 @@
+#include "BlockRasteriser.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace mpscave::render::detail {
+namespace {
+
+// Block keys: 21 bits per axis, offset so that negative block coordinates sort correctly.
+constexpr int kKeyBits = 21;
+constexpr std::int64_t kKeyOffset = std::int64_t{1} << (kKeyBits - 1);
+constexpr std::uint64_t kKeyMask = (std::uint64_t{1} << kKeyBits) - 1;
+
+int floorDiv(int a, int b) {
+  return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
+
+std::uint64_t packKey(const Eigen::Vector3i& b) {
+  return (static_cast<std::uint64_t>(b.x() + kKeyOffset) << (2 * kKeyBits)) |
+         (static_cast<std::uint64_t>(b.y() + kKeyOffset) << kKeyBits) |
+         static_cast<std::uint64_t>(b.z() + kKeyOffset);
+}
+
+Eigen::Vector3i unpackKey(std::uint64_t k) {
+  return {static_cast<int>(static_cast<std::int64_t>((k >> (2 * kKeyBits)) & kKeyMask) - kKeyOffset),
+          static_cast<int>(static_cast<std::int64_t>((k >> kKeyBits) & kKeyMask) - kKeyOffset),
+          static_cast<int>(static_cast<std::int64_t>(k & kKeyMask) - kKeyOffset)};
+}
+
+/// Values of one block (Dim = 3: 8^3 voxels) or one column tile of a planar job (Dim = 2: 8^2 columns).
+template <int Dim>
+struct Tile {
+  static constexpr int kSize = Dim == 3 ? kBlockVoxels : kBlockDim * kBlockDim;
+  std::array<float, kSize> a, x, y, z;  // spheres: a = squared distance; smooth: a = weight, x y z = sums
+};
+
+template <int Dim>
+int tileOffset(int i, int j, int k) {
+  if constexpr (Dim == 3) return blockOffset(i, j, k);
+  (void)k;
+  return (i << kBlockLog2) | j;
+}
+
+/// Evaluates the field of all particles in `ranges` on the tile at voxel origin `o`; returns phi per voxel.
+/// Works in voxel units relative to the tile; rows along z are evaluated whole (8 lanes, branch-free) so
+/// that the compiler vectorises them.
+template <int Dim>
+void evaluateTile(const RasterJob& job, const std::vector<Eigen::Vector3f>& pts,
+                  const std::vector<std::uint32_t>& keys,
+                  const std::vector<std::pair<std::uint32_t, std::uint32_t>>& ranges,
+                  const Eigen::Vector3i& o, Tile<Dim>& t, float* phi) {
+  const float h = job.voxel, invH = 1.0f / h;
+  const bool smooth = job.method == SurfaceMethod::Smooth;
+  const float reach = (smooth ? job.searchRadius : job.radius + job.band) * invH;
+  const float reach2 = reach * reach;
+  const float invR2 = smooth ? 1.0f / (reach * reach) : 0.0f;
+  constexpr int kDim = Dim == 3 ? kBlockDim : 1;
+  const Eigen::Vector3f base = o.cast<float>();
+  if (smooth) {
+    t.a.fill(0.0f);
+    t.x.fill(0.0f);
+    t.y.fill(0.0f);
+    t.z.fill(0.0f);
+  } else {
+    t.a.fill(reach2);
+  }
+  for (const auto& [begin, end] : ranges) {
+    for (std::uint32_t e = begin; e < end; ++e) {
+      const Eigen::Vector3f u = pts[keys[e]] * invH - base;
+      const int i0 = std::max(0, static_cast<int>(std::ceil(u.x() - reach)));
+      const int i1 = std::min(kBlockDim - 1, static_cast<int>(std::floor(u.x() + reach)));
+      const int j0 = std::max(0, static_cast<int>(std::ceil(u.y() - reach)));
+      const int j1 = std::min(kBlockDim - 1, static_cast<int>(std::floor(u.y() + reach)));
+      if (i0 > i1 || j0 > j1) continue;
+      if constexpr (Dim == 3)
+        if (u.z() + reach < 0.0f || u.z() - reach > kBlockDim - 1) continue;
+      std::array<float, kDim> dz2;
+      for (int k = 0; k < kDim; ++k) dz2[k] = Dim == 3 ? (k - u.z()) * (k - u.z()) : 0.0f;
+      for (int i = i0; i <= i1; ++i) {
+        const float dx = i - u.x();
+        for (int j = j0; j <= j1; ++j) {
+          const float dy = j - u.y();
+          const float dxy = dx * dx + dy * dy;
+          if (dxy >= reach2) continue;
+          const int row = tileOffset<Dim>(i, j, 0);
+          float* a = &t.a[row];
+          if (smooth) {
+            float* sx = &t.x[row];
+            float* sy = &t.y[row];
+            float* sz = &t.z[row];
+            for (int k = 0; k < kDim; ++k) {
+              const float q = std::max(0.0f, 1.0f - (dxy + dz2[k]) * invR2);
+              const float w = q * q * q;
+              a[k] += w;
+              sx[k] += w * u.x();
+              sy[k] += w * u.y();
+              sz[k] += w * u.z();
+            }
+          } else {
+            for (int k = 0; k < kDim; ++k) a[k] = std::min(a[k], dxy + dz2[k]);
+          }
+        }
+      }
+    }
+  }
+  for (int i = 0; i < kBlockDim; ++i)
+    for (int j = 0; j < kBlockDim; ++j)
+      for (int k = 0; k < kDim; ++k) {
+        const int off = tileOffset<Dim>(i, j, k);
+        float v;
+        if (smooth) {
+          if (t.a[off] > 0.0f) {
+            const float inv = 1.0f / t.a[off];
+            const float dx = i - t.x[off] * inv, dy = j - t.y[off] * inv;
+            const float dz = Dim == 3 ? k - t.z[off] * inv : 0.0f;
+            v = std::sqrt(dx * dx + dy * dy + dz * dz) * h - job.radius;
+          } else {
+            v = job.band;
+          }
+        } else {
+          v = std::sqrt(t.a[off]) * h - job.radius;
+        }
+        phi[off] = std::clamp(v, -job.band, job.band);
+      }
+}
+
+template <int Dim>
+bool rasterise(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch& s,
+               const std::atomic<bool>* cancel) {
+  const auto& pts = *job.points;
+  const std::size_t n = pts.size();
+  const float h = job.voxel;
+  auto cancelled = [cancel] { return cancel && cancel->load(std::memory_order_relaxed); };
+
+  // 1. Sort particles by the block that holds them (key, then index: a fixed order).
+  auto& order = s.order;
+  order.resize(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t i = r.begin(); i < r.end(); ++i) {
+                        const Eigen::Vector3f& p = pts[i];
+                        const Eigen::Vector3i b(
+                            floorDiv(static_cast<int>(std::floor(p.x() / h)), kBlockDim),
+                            floorDiv(static_cast<int>(std::floor(p.y() / h)), kBlockDim),
+                            Dim == 3 ? floorDiv(static_cast<int>(std::floor(p.z() / h)), kBlockDim) : 0);
+                        order[i] = {packKey(b), static_cast<std::uint32_t>(i)};
+                      }
+                    });
+  tbb::parallel_sort(order.begin(), order.end());
+  if (cancelled()) return false;
+
+  // keys[e]: particle index of entry e; occupied blocks with their first entry.
+  s.keys.resize(n);
+  s.occupied.clear();
+  s.occupiedStart.clear();
+  for (std::size_t e = 0; e < n; ++e) {
+    s.keys[e] = order[e].second;
+    if (e == 0 || order[e].first != order[e - 1].first) {
+      s.occupied.push_back(order[e].first);
+      s.occupiedStart.push_back(static_cast<std::uint32_t>(e));
+    }
+  }
+  s.occupiedStart.push_back(static_cast<std::uint32_t>(n));
+
+  // 2. Blocks within reach of an occupied block.
+  const float reach = job.method == SurfaceMethod::Smooth ? job.searchRadius : job.radius + job.band;
+  const int nr = static_cast<int>(std::ceil((reach / h + 1.0f) / kBlockDim));
+  const int nz = Dim == 3 ? nr : 0;
+  s.candidates.clear();
+  s.candidates.reserve(s.occupied.size() * (2 * nr + 1) * (2 * nr + 1) * (2 * nz + 1));
+  for (std::uint64_t key : s.occupied) {
+    const Eigen::Vector3i b = unpackKey(key);
+    for (int dx = -nr; dx <= nr; ++dx)
+      for (int dy = -nr; dy <= nr; ++dy)
+        for (int dz = -nz; dz <= nz; ++dz) s.candidates.push_back(packKey(b + Eigen::Vector3i(dx, dy, dz)));
+  }
+  tbb::parallel_sort(s.candidates.begin(), s.candidates.end());
+  s.candidates.erase(std::unique(s.candidates.begin(), s.candidates.end()), s.candidates.end());
+  if (cancelled()) return false;
+
+  // 3. Evaluate every candidate tile in parallel; keep those not entirely outside.
+  using T = Tile<Dim>;
+  const std::size_t nc = s.candidates.size();
+  std::vector<std::array<float, T::kSize>> tiles(nc);
+  std::vector<char> keep(nc, 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nc, 4), [&](const tbb::blocked_range<std::size_t>& r) {
+    T scratchTile;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> ranges;
+    for (std::size_t c = r.begin(); c < r.end(); ++c) {
+      if (cancelled()) return;
+      const Eigen::Vector3i b = unpackKey(s.candidates[c]);
+      ranges.clear();
+      for (int dx = -nr; dx <= nr; ++dx)
+        for (int dy = -nr; dy <= nr; ++dy)
+          for (int dz = -nz; dz <= nz; ++dz) {
+            const std::uint64_t key = packKey(b + Eigen::Vector3i(dx, dy, dz));
+            const auto it = std::lower_bound(s.occupied.begin(), s.occupied.end(), key);
+            if (it == s.occupied.end() || *it != key) continue;
+            const std::size_t q = static_cast<std::size_t>(it - s.occupied.begin());
+            ranges.emplace_back(s.occupiedStart[q], s.occupiedStart[q + 1]);
+          }
+      float* phi = tiles[c].data();
+      evaluateTile<Dim>(job, pts, s.keys, ranges, b * kBlockDim, scratchTile, phi);
+      keep[c] = std::any_of(phi, phi + T::kSize, [&](float v) { return v < job.band; });
+    }
+  });
+  if (cancelled()) return false;
+
+  out.clear();
+  if constexpr (Dim == 3) {
+    for (std::size_t c = 0; c < nc; ++c) {
+      if (!keep[c]) continue;
+      out.push_back(VoxelBlock{unpackKey(s.candidates[c]) * kBlockDim, tiles[c]});
+    }
+  } else {
+    // Extrude each column tile over the slab |z| <= slabHalf: phi = max(phi_2d, |z| - slabHalf).
+    const int kz0 = floorDiv(static_cast<int>(std::floor((-job.slabHalf - job.band) / h)), kBlockDim);
+    const int kz1 = floorDiv(static_cast<int>(std::ceil((job.slabHalf + job.band) / h)), kBlockDim);
+    for (std::size_t c = 0; c < nc; ++c) {
+      if (!keep[c]) continue;
+      const Eigen::Vector3i b = unpackKey(s.candidates[c]);
+      for (int bz = kz0; bz <= kz1; ++bz) {
+        VoxelBlock block;
+        block.origin = Eigen::Vector3i(b.x(), b.y(), bz) * kBlockDim;
+        bool any = false;
+        for (int i = 0; i < kBlockDim; ++i)
+          for (int j = 0; j < kBlockDim; ++j) {
+            const float column = tiles[c][tileOffset<2>(i, j, 0)];
+            for (int k = 0; k < kBlockDim; ++k) {
+              const float zDist = std::abs((block.origin.z() + k) * h) - job.slabHalf;
+              const float v = std::clamp(std::max(column, zDist), -job.band, job.band);
+              block.phi[blockOffset(i, j, k)] = v;
+              any = any || v < job.band;
+            }
+          }
+        if (any) out.push_back(block);
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+bool rasteriseBlocks(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch& scratch,
+                     const std::atomic<bool>* cancel) {
+  out.clear();
+  if (job.points->empty()) return !(cancel && cancel->load());
+  return job.planar ? rasterise<2>(job, out, scratch, cancel) : rasterise<3>(job, out, scratch, cancel);
+}
+
+}  // namespace mpscave::render::detail

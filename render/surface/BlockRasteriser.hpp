@@ -1,0 +1,59 @@
+#pragma once
+// The project's own particle rasteriser (no OpenVDB here): signed distances on 8^3 voxel blocks laid out
+// like OpenVDB leaf nodes, so the grid is assembled from them without per-voxel tree access.
+//
+// Particles are sorted into blocks once; each block that a particle can reach gathers the particles of
+// its neighbouring blocks and evaluates the field on a dense 512-voxel array, in parallel over blocks.
+// Per block the particles come in a fixed order, so the floats are the same on every run and thread count.
+
+#include <Eigen/Core>
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "mpscave/render/Surface.hpp"
+
+namespace mpscave::render::detail {
+
+constexpr int kBlockLog2 = 3;
+constexpr int kBlockDim = 1 << kBlockLog2;  // = OpenVDB LeafNode<float, 3>::DIM
+constexpr int kBlockVoxels = kBlockDim * kBlockDim * kBlockDim;
+
+/// Voxel (i, j, k) of the grid has its centre at (i, j, k) * voxel size, as in OpenVDB index space.
+struct VoxelBlock {
+  Eigen::Vector3i origin;               ///< index of voxel (0,0,0) of the block, a multiple of 8
+  std::array<float, kBlockVoxels> phi;  ///< m, clamped to +-band; offset (x << 6) | (y << 3) | z
+};
+
+inline int blockOffset(int x, int y, int z) {
+  return (x << (2 * kBlockLog2)) | (y << kBlockLog2) | z;
+}
+
+struct RasterJob {
+  const std::vector<Eigen::Vector3f>* points = nullptr;  ///< m; for planar jobs z is ignored
+  bool planar = false;  ///< 2D particles in the x-y plane, extruded to |z| <= slabHalf
+  SurfaceMethod method = SurfaceMethod::Smooth;
+  float voxel = 0.0f;         ///< m
+  float radius = 0.0f;        ///< m
+  float searchRadius = 0.0f;  ///< m, smooth only
+  float band = 0.0f;          ///< m, half width of the narrow band (half width in voxels * voxel)
+  float slabHalf = 0.0f;      ///< m, planar only
+};
+
+/// Reusable memory of the rasteriser (kept between reconstructions).
+struct RasterScratch {
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> order;  ///< (block key, particle), sorted
+  std::vector<std::uint32_t> keys;                             ///< particle indices in block order
+  std::vector<std::uint64_t> occupied;                         ///< block keys holding particles
+  std::vector<std::uint32_t> occupiedStart;                    ///< first entry of each occupied block in keys
+  std::vector<std::uint64_t> candidates;                       ///< blocks some particle reaches
+};
+
+/// Fills `out` with every block that holds a voxel inside the band or inside the water (blocks that are
+/// entirely outside are left out: the grid's background is +band). Returns false if cancelled.
+bool rasteriseBlocks(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch& scratch,
+                     const std::atomic<bool>* cancel);
+
+}  // namespace mpscave::render::detail

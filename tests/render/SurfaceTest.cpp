@@ -1,0 +1,314 @@
+// Surface reconstruction: closed outward meshes of the right size and shape, flat still water, the 2D slab,
+// bad input, cancellation, determinism, and agreement of the block rasteriser with OpenVDB's own.
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <thread>
+
+#include "SurfaceTestSupport.hpp"
+#include "mpscave/render/Surface.hpp"
+
+namespace mpscave::render {
+namespace {
+
+using test::addParticle;
+using test::emptySnapshot;
+using test::latticeBall;
+constexpr double kPi = 3.14159265358979323846;
+
+struct Named {
+  SurfaceSettings settings;
+  std::string name;
+  friend void PrintTo(const Named& n, std::ostream* os) { *os << n.name; }
+};
+
+SurfaceSettings with(SurfaceMethod method, Rasteriser rasteriser = Rasteriser::Blocks) {
+  SurfaceSettings s = SurfaceSettings::forMethod(method);  // the method's defaults
+  s.rasteriser = rasteriser;
+  return s;
+}
+
+class BallTest : public ::testing::TestWithParam<Named> {};
+
+// A ball of particles on a lattice: closed, outward, the particles' volume, round.
+TEST_P(BallTest, ClosedOutwardRightVolumeRound) {
+  const double l0 = 0.01, radius = 12 * l0;
+  const Eigen::Vector3d centre(0.3, -0.2, 0.5);
+  const sim::Snapshot snap = latticeBall(l0, radius, centre);
+  SurfaceReconstructor reconstructor(GetParam().settings);
+  const auto surface = reconstructor.reconstruct(snap);
+  ASSERT_TRUE(surface);
+  const TriangleMesh& m = surface->mesh;
+  ASSERT_GT(m.triangleCount(), 1000u);
+
+  const TopologyDefects defects = topologyDefects(m);
+  EXPECT_EQ(defects.openEdges, 0u) << "edges not shared by exactly two triangles";
+  EXPECT_EQ(defects.inconsistentEdges, 0u) << "edges used twice in the same direction";
+
+  // Every face and every vertex normal points away from the centre.
+  std::size_t inwardFaces = 0, inwardNormals = 0;
+  for (std::size_t t = 0; t < m.triangleCount(); ++t) {
+    const Eigen::Vector3d c = (m.positions[m.indices[3 * t]] + m.positions[m.indices[3 * t + 1]] +
+                               m.positions[m.indices[3 * t + 2]])
+                                  .cast<double>() /
+                              3.0;
+    if (test::faceNormal(m, t).dot(c - centre) <= 0) ++inwardFaces;
+  }
+  for (std::size_t v = 0; v < m.vertexCount(); ++v) {
+    EXPECT_NEAR(m.normals[v].norm(), 1.0f, 1e-4f);
+    if (m.normals[v].cast<double>().dot(m.positions[v].cast<double>() - centre) <= 0) ++inwardNormals;
+  }
+  EXPECT_EQ(inwardFaces, 0u);
+  EXPECT_EQ(inwardNormals, 0u);
+
+  const double particleVolume = snap.size() * l0 * l0 * l0;
+  const double volume = enclosedVolume(m);
+  EXPECT_NEAR(volume / particleVolume, 1.0, 0.05)
+      << "mesh " << volume << " m^3, particles " << particleVolume;
+
+  // The ball's radius: that of a sphere holding the particles' volume.
+  const double ballRadius = std::cbrt(3.0 * particleVolume / (4.0 * kPi));
+  double worst = 0.0;
+  for (const auto& p : m.positions)
+    worst = std::max(worst, std::abs((p.cast<double>() - centre).norm() - ballRadius));
+  EXPECT_LT(worst, 0.5 * l0) << "a vertex lies " << worst / l0 << " l0 off the ball's radius";
+  std::printf("[ %s ] %zu particles: volume %+.2f %%, worst vertex %.2f l0, %zu triangles, %.1f ms\n",
+              GetParam().name.c_str(), snap.size(), 100.0 * (volume / particleVolume - 1.0), worst / l0,
+              m.triangleCount(), surface->times.total());
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, BallTest,
+                         ::testing::Values(Named{SurfaceSettings{}, "default"},
+                                           Named{with(SurfaceMethod::Smooth, Rasteriser::OpenVdb),
+                                                 "openvdb_smooth"}),
+                         [](const auto& param) { return param.param.name; });
+
+// The union of spheres, with the radius that closes the lattice's gaps (0.9 l0), is closed and outward
+// too, but stands further out than the particles' volume: its known overestimate, measured here so that
+// the README's figure stays true.
+TEST(Surface, SpheresBallIsClosedAndOverestimatesAsDocumented) {
+  const double l0 = 0.01, radius = 12 * l0;
+  const sim::Snapshot snap = latticeBall(l0, radius, Eigen::Vector3d::Zero());
+  for (Rasteriser r : {Rasteriser::Blocks, Rasteriser::OpenVdb}) {
+    const auto surface = SurfaceReconstructor(with(SurfaceMethod::Spheres, r)).reconstruct(snap);
+    ASSERT_TRUE(surface);
+    const TriangleMesh& m = surface->mesh;
+    EXPECT_TRUE(topologyDefects(m).closedAndConsistent());
+    std::size_t inward = 0;
+    for (std::size_t v = 0; v < m.vertexCount(); ++v)
+      if (m.normals[v].dot(m.positions[v]) <= 0) ++inward;
+    EXPECT_EQ(inward, 0u);
+    const double excess = enclosedVolume(m) / (snap.size() * l0 * l0 * l0) - 1.0;
+    EXPECT_GT(excess, 0.06) << toString(r);
+    EXPECT_LT(excess, 0.11) << toString(r);
+  }
+}
+
+/// A still slab of water: the particles of a simulation at rest sit on a lattice, slightly disordered.
+sim::Snapshot stillSlab(double l0, int nx, int ny, int nz, double jitter) {
+  sim::Snapshot s = emptySnapshot(3, l0);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-jitter, jitter);
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k)
+        addParticle(
+            s, (l0 * Eigen::Vector3d(i + 0.5 + u(rng), j + 0.5 + u(rng), k + 0.5 + u(rng))).cast<float>());
+  return s;
+}
+
+class SlabTest : public ::testing::TestWithParam<Named> {};
+
+TEST_P(SlabTest, TopSurfaceIsFlat) {
+  const double l0 = 0.01;
+  const int nx = 30, ny = 30, nz = 10;
+  const sim::Snapshot snap = stillSlab(l0, nx, ny, nz, 0.05);
+  SurfaceReconstructor reconstructor(GetParam().settings);
+  const auto surface = reconstructor.reconstruct(snap);
+  ASSERT_TRUE(surface);
+  // Heights of the top surface's vertices, away from the slab's edges (3 l0).
+  double sum = 0.0, sum2 = 0.0;
+  std::size_t count = 0;
+  for (std::size_t v = 0; v < surface->mesh.vertexCount(); ++v) {
+    const Eigen::Vector3f& p = surface->mesh.positions[v];
+    if (p.z() < 0.5 * nz * l0) continue;
+    if (p.x() < 3 * l0 || p.x() > (nx - 3) * l0 || p.y() < 3 * l0 || p.y() > (ny - 3) * l0) continue;
+    sum += p.z();
+    sum2 += p.z() * p.z();
+    ++count;
+  }
+  ASSERT_GT(count, 100u);
+  const double mean = sum / count;
+  const double sd = std::sqrt(std::max(0.0, sum2 / count - mean * mean));
+  EXPECT_LT(sd, 0.1 * l0) << "top surface height spread " << sd / l0 << " l0";
+  // Still water's surface lies half a spacing above the top particle layer.
+  EXPECT_NEAR(mean, nz * l0, 0.25 * l0);
+  std::printf("[ %s ] top height %.3f l0 above the top layer, sd %.4f l0 over %zu vertices\n",
+              GetParam().name.c_str(), (mean - (nz - 0.5) * l0) / l0, sd / l0, count);
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, SlabTest,
+                         ::testing::Values(Named{SurfaceSettings{}, "default"},
+                                           Named{with(SurfaceMethod::Spheres), "spheres"},
+                                           Named{with(SurfaceMethod::Smooth), "smooth"}),
+                         [](const auto& param) { return param.param.name; });
+
+TEST(Surface, EmptySnapshotGivesEmptyMesh) {
+  SurfaceReconstructor reconstructor;
+  auto surface = reconstructor.reconstruct(emptySnapshot(3, 0.01));
+  ASSERT_TRUE(surface);
+  EXPECT_TRUE(surface->mesh.empty());
+  EXPECT_EQ(surface->mesh.vertexCount(), 0u);
+  EXPECT_EQ(surface->levelSet->activeVoxelCount(), 0u);
+
+  // Wall and dummy particles are not water.
+  sim::Snapshot walls = emptySnapshot(3, 0.01);
+  for (int i = 0; i < 100; ++i) {
+    addParticle(walls, Eigen::Vector3f(0.01f * i, 0, 0), sim::ParticleType::Wall);
+    addParticle(walls, Eigen::Vector3f(0.01f * i, 0.01f, 0), sim::ParticleType::Dummy);
+  }
+  surface = reconstructor.reconstruct(walls);
+  ASSERT_TRUE(surface);
+  EXPECT_TRUE(surface->mesh.empty());
+  EXPECT_EQ(surface->particles, 0u);
+}
+
+TEST(Surface, NonFiniteParticleIsRejectedByName) {
+  sim::Snapshot snap = latticeBall(0.01, 0.05, Eigen::Vector3d::Zero());
+  snap.positions[17].y() = std::numeric_limits<float>::quiet_NaN();
+  SurfaceReconstructor reconstructor;
+  try {
+    reconstructor.reconstruct(snap);
+    FAIL() << "expected SurfaceInputError";
+  } catch (const SurfaceInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("particle 17"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("non-finite"), std::string::npos) << e.what();
+  }
+  snap.positions[17].y() = std::numeric_limits<float>::infinity();
+  EXPECT_THROW(reconstructor.reconstruct(snap), SurfaceInputError);
+  // A NaN on a wall particle does not matter: walls are not meshed.
+  snap.positions[17].y() = 0.0f;
+  addParticle(snap, Eigen::Vector3f(std::nanf(""), 0, 0), sim::ParticleType::Wall);
+  EXPECT_TRUE(reconstructor.reconstruct(snap));
+}
+
+TEST(Surface, BadSettingsAreRejected) {
+  SurfaceSettings s;
+  s.voxelSize = 0.0;
+  EXPECT_THROW(SurfaceReconstructor(s).reconstruct(latticeBall(0.01, 0.03, {0, 0, 0})),
+               std::invalid_argument);
+  s = SurfaceSettings{};
+  s.searchRadius = 0.5 * s.particleRadius;
+  EXPECT_THROW(SurfaceReconstructor(s).reconstruct(latticeBall(0.01, 0.03, {0, 0, 0})),
+               std::invalid_argument);
+}
+
+TEST(Surface, CancelledReconstructionReturnsNothing) {
+  const sim::Snapshot snap = latticeBall(0.01, 0.1, Eigen::Vector3d::Zero());
+  SurfaceReconstructor reconstructor;
+  std::atomic<bool> cancel{true};
+  EXPECT_FALSE(reconstructor.reconstruct(snap, &cancel));
+  // A flag raised while the work runs stops it too (the work takes far longer than the flag's delay).
+  const sim::Snapshot big = latticeBall(0.01, 0.3, Eigen::Vector3d::Zero());
+  cancel = false;
+  std::thread raiser([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    cancel = true;
+  });
+  const auto started = std::chrono::steady_clock::now();
+  const auto result = reconstructor.reconstruct(big, &cancel);
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+  raiser.join();
+  EXPECT_FALSE(result) << "finished in " << ms << " ms before the flag was seen";
+  // And the reconstructor still works afterwards.
+  cancel = false;
+  EXPECT_TRUE(reconstructor.reconstruct(snap, &cancel));
+}
+
+TEST(Surface, SameMeshOnEveryRunAndThreadCount) {
+  const sim::Snapshot snap = latticeBall(0.01, 0.1, Eigen::Vector3d(0.01, 0.02, 0.03), 0.2);
+  TriangleMesh meshes[2];
+  for (int threads = 1; threads <= 2; ++threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    meshes[threads - 1] = SurfaceReconstructor().reconstruct(snap)->mesh;
+  }
+  ASSERT_EQ(meshes[0].positions.size(), meshes[1].positions.size());
+  EXPECT_EQ(meshes[0].indices, meshes[1].indices);
+  for (std::size_t v = 0; v < meshes[0].positions.size(); ++v)
+    ASSERT_EQ(meshes[0].positions[v], meshes[1].positions[v]);
+}
+
+// The 2D simulation shown as a slab: a disc of particles extruded to the configured thickness.
+TEST(Surface, PlanarSnapshotBecomesASlab) {
+  const double l0 = 0.01, radius = 15 * l0, thickness = 0.08;
+  sim::Snapshot snap = emptySnapshot(2, l0);
+  for (int i = -16; i < 16; ++i)
+    for (int j = -16; j < 16; ++j) {
+      const Eigen::Vector2d q = l0 * Eigen::Vector2d(i + 0.5, j + 0.5);
+      if (q.norm() <= radius) addParticle(snap, Eigen::Vector3f(q.x(), q.y(), 0.0f));
+    }
+  SurfaceSettings settings;
+  settings.slabThickness = thickness;
+  const auto surface = SurfaceReconstructor(settings).reconstruct(snap);
+  ASSERT_TRUE(surface);
+  const TriangleMesh& m = surface->mesh;
+  EXPECT_TRUE(topologyDefects(m).closedAndConsistent());
+  float zMin = 1, zMax = -1;
+  for (const auto& p : m.positions) {
+    zMin = std::min(zMin, p.z());
+    zMax = std::max(zMax, p.z());
+  }
+  EXPECT_NEAR(zMax, 0.5 * thickness, 0.1 * l0);
+  EXPECT_NEAR(zMin, -0.5 * thickness, 0.1 * l0);
+  const double expected = snap.size() * l0 * l0 * thickness;
+  EXPECT_NEAR(enclosedVolume(m) / expected, 1.0, 0.05);
+}
+
+// The block rasteriser computes the same union-of-spheres field as openvdb::tools::ParticlesToLevelSet.
+TEST(Surface, BlockSpheresMatchOpenVdb) {
+  const double l0 = 0.01;
+  const sim::Snapshot snap = latticeBall(l0, 8 * l0, Eigen::Vector3d(0.1, 0.2, 0.3), 0.2);
+  SurfaceSettings s = with(SurfaceMethod::Spheres);
+  s.smoothingPasses = 0;
+  const auto ours = SurfaceReconstructor(s).reconstruct(snap);
+  s.rasteriser = Rasteriser::OpenVdb;
+  const auto theirs = SurfaceReconstructor(s).reconstruct(snap);
+  ASSERT_TRUE(ours && theirs);
+  const double h = ours->levelSet->voxelSize();
+  // Sample along rays through the surface: both fields agree to a hundredth of a voxel in the band.
+  std::size_t compared = 0;
+  for (int k = 0; k < 200; ++k) {
+    const double t = 2 * kPi * k / 200.0, p = std::acos(1.0 - 2.0 * (k + 0.5) / 200.0);
+    const Eigen::Vector3d dir(std::sin(p) * std::cos(t), std::sin(p) * std::sin(t), std::cos(p));
+    for (double r = 6 * l0; r < 10 * l0; r += 0.37 * h) {
+      const Eigen::Vector3d x = Eigen::Vector3d(0.1, 0.2, 0.3) + r * dir;
+      const double a = ours->levelSet->valueAt(x), b = theirs->levelSet->valueAt(x);
+      if (std::abs(b) > 1.5 * h) continue;  // compare where both are well inside the band
+      ASSERT_NEAR(a, b, 0.01 * h) << "at r = " << r / l0 << " l0";
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 1000u);
+}
+
+TEST(Surface, LevelSetIsWrittenAsVdb) {
+  const auto surface = SurfaceReconstructor().reconstruct(latticeBall(0.01, 0.05, Eigen::Vector3d::Zero()));
+  ASSERT_TRUE(surface);
+  const std::string path = ::testing::TempDir() + "/mpscave_surface_test.vdb";
+  surface->levelSet->writeVdb(path);
+  std::ifstream in(path, std::ios::binary);
+  ASSERT_TRUE(in);
+  std::int64_t magic = 0;
+  in.read(reinterpret_cast<char*>(&magic), sizeof(magic));
+  EXPECT_EQ(magic, 0x56444220) << "not an OpenVDB file";  // OPENVDB_MAGIC, "VDB "
+  in.seekg(0, std::ios::end);
+  EXPECT_GT(in.tellg(), 1000);
+}
+
+}  // namespace
+}  // namespace mpscave::render
