@@ -2,13 +2,17 @@
 
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <iomanip>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "Progress.hpp"
+#include "SurfaceCommand.hpp"
+#include "mpscave/render/Surface.hpp"
 #include "mpscave/sim/Errors.hpp"
 #include "mpscave/sim/ParticleOutput.hpp"
 #include "mpscave/sim/Run.hpp"
@@ -25,6 +29,10 @@ int runSimulateCommand(const SimulateOptions& options) {
   if (options.threads > 0)
     threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                     static_cast<std::size_t>(options.threads));
+  std::optional<render::SurfaceReconstructor> surfaces;
+  if (options.surface)
+    surfaces.emplace(surfaceSettingsFor(scene.waterSurface));  // bad settings: before output
+  if (surfaces) surfaces->settings().validate(scene.l0);
   auto sim = Simulation::create(scene);
   const double end = options.until >= 0 ? options.until : scene.endTime;
 
@@ -46,8 +54,20 @@ int runSimulateCommand(const SimulateOptions& options) {
                   r.solverResidual);
     progress.update(s.time(), static_cast<long long>(s.stepCount()), detail);
   };
+  double surfaceMs = 0.0;
+  std::size_t surfaceTriangles = 0;
   callbacks.onOutput = [&](const Simulation& s, const StepReport& r) {
-    series.write(s.snapshot(), s.diagnostics(), r);
+    const Snapshot snapshot = s.snapshot();
+    if (surfaces) {
+      // Before the particles' file, so that an output's files appear together.
+      const render::Surface surface = *surfaces->reconstruct(snapshot);
+      char name[64];
+      std::snprintf(name, sizeof(name), "/surface_%05zu.ply", series.count());
+      render::writeMesh(surface.mesh, options.out + name);
+      surfaceMs += surface.times.total();
+      surfaceTriangles = std::max(surfaceTriangles, surface.mesh.triangleCount());
+    }
+    series.write(snapshot, s.diagnostics(), r);
   };
 
   nlohmann::json summary = {{"scene", options.scene},
@@ -94,6 +114,11 @@ int runSimulateCommand(const SimulateOptions& options) {
                  failure.what(), series.count(), options.out.c_str());
     code = 4;
   }
+  if (surfaces && series.count() > 0)
+    summary["surface"] = {{"method", render::toString(surfaces->settings().method)},
+                          {"meshes", series.count()},
+                          {"mean_ms", surfaceMs / static_cast<double>(series.count())},
+                          {"max_triangles", surfaceTriangles}};
   PhaseTimes phases = sim->phaseTimes();
   for (int p = 0; p < PhaseTimes::Count; ++p)
     summary["phase_seconds"][PhaseTimes::name(p)] = phases.seconds[p];

@@ -11,6 +11,7 @@ struct SimulateOptions {
   double until = -1.0;  ///< s; negative: the scene's end time (may lie beyond it)
   int threads = 0;      ///< 0: all cores
   bool quiet = false;
+  bool surface = false;  ///< also write surface_NNNNN.ply per output
 };
 
 /// Loads the scene (InputError on bad input, before anything is written), runs it, writes the VTU series,

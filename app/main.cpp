@@ -6,6 +6,8 @@
 #include <exception>
 
 #include "SimulateCommand.hpp"
+#include "SurfaceCommand.hpp"
+#include "mpscave/render/Surface.hpp"
 #include "mpscave/sim/Errors.hpp"
 #include "mpscave/sim/Scene.hpp"
 
@@ -22,6 +24,25 @@ int main(int argc, char** argv) {
   sim->add_option("--threads", simulate.threads, "Worker threads (default: all cores)")
       ->check(CLI::PositiveNumber);
   sim->add_flag("--quiet", simulate.quiet, "No progress display");
+  sim->add_flag("--surface", simulate.surface,
+                "Also write the water surface of every output as surface_NNNNN.ply (scene's /water_surface)");
+
+  mpscave::app::SurfaceOptions surface;
+  CLI::App* surf = app.add_subcommand("surface", "Build the water surface of a particle snapshot (.vtu)");
+  surf->add_option("snapshot", surface.snapshot, "Particle file written by simulate (.vtu)")->required();
+  surf->add_option("--out", surface.out, "Mesh file: .ply or .obj")->required();
+  surf->add_option("--vdb", surface.vdb, "Also write the level set as .vdb (Houdini, Blender)");
+  surf->add_option("--scene", surface.scene, "Take the settings from this scene's /water_surface section");
+  surf->add_option("--method", surface.method, "smooth (default) or spheres")
+      ->check(CLI::IsMember({"smooth", "spheres"}));
+  surf->add_option("--voxel-size", surface.voxelSize, "Voxel edge, l0")->check(CLI::PositiveNumber);
+  surf->add_option("--radius", surface.particleRadius, "Particle radius, l0")->check(CLI::PositiveNumber);
+  surf->add_option("--search-radius", surface.searchRadius, "Smooth: kernel reach, l0")
+      ->check(CLI::PositiveNumber);
+  surf->add_option("--passes", surface.smoothingPasses, "Smoothing passes")->check(CLI::Range(0, 50));
+  surf->add_option("--adaptivity", surface.adaptivity, "Mesh adaptivity 0..1")->check(CLI::Range(0.0, 1.0));
+  surf->add_option("--thickness", surface.slabThickness, "2D: slab thickness, m")->check(CLI::PositiveNumber);
+  surf->add_flag("--quiet", surface.quiet, "No summary line");
 
   CLI::App* params = app.add_subcommand("scene-params", "Print the scene file parameter table (Markdown)");
 
@@ -32,11 +53,18 @@ int main(int argc, char** argv) {
   }
   try {
     if (*sim) return mpscave::app::runSimulateCommand(simulate);
+    if (*surf) return mpscave::app::runSurfaceCommand(surface);
     if (*params) {
       std::fputs(mpscave::sim::sceneParameterTable().c_str(), stdout);
       return 0;
     }
   } catch (const mpscave::sim::InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const mpscave::render::SurfaceInputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {

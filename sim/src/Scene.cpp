@@ -72,6 +72,8 @@ const std::vector<Section>& schema() {
            {"fluid", Kind::Array, "", nullptr, "Array of fluid boxes (see /fluid/*)."},
            {"obstacles", Kind::Array, "", "[]", "Array of solid boxes (see /obstacles/*)."},
            {"domain", Kind::Object, "", "null", "Section: simulation domain (see /domain)."},
+           {"water_surface", Kind::Object, "", "{}",
+            "Section: how the water surface is built from the particles for display (see /water_surface)."},
        }},
       {"/time",
        "Time stepping.",
@@ -166,6 +168,49 @@ const std::vector<Section>& schema() {
        {
            {"beta", Kind::Number, "", "0.97", "Number-density threshold.", 0.5, 1},
            {"centroid_offset", Kind::Number, "l0", "0.2", "Neighbour-centroid offset threshold.", 0, 2},
+       }},
+      {"/water_surface",
+       "Surface reconstruction for display and mesh output (render layer; the simulation ignores it). "
+       "Lengths "
+       "in units of `lengths`; null = the method's measured default (README, Water surface).",
+       {
+           {"method",
+            Kind::Word,
+            "",
+            "\"smooth\"",
+            "spheres (union of particle spheres) or smooth (Zhu & Bridson 2005).",
+            -kInf,
+            kInf,
+            false,
+            {"smooth", "spheres"}},
+           {"rasteriser",
+            Kind::Word,
+            "",
+            "\"blocks\"",
+            "blocks (the project's own, default) or openvdb (ParticlesToLevelSet / rasterizeSmoothSpheres, "
+            "3D).",
+            -kInf,
+            kInf,
+            false,
+            {"blocks", "openvdb"}},
+           {"lengths",
+            Kind::Word,
+            "",
+            "\"l0\"",
+            "Unit of the lengths below: l0 or m.",
+            -kInf,
+            kInf,
+            false,
+            {"l0", "m"}},
+           {"voxel_size", Kind::Number, "l0 or m", "null", "Voxel edge (smooth: 1 l0, spheres: 0.5 l0).", 0,
+            kInf, true},
+           {"particle_radius", Kind::Number, "l0 or m", "null",
+            "Particle radius (smooth: 0.6 l0, spheres: 0.9 l0).", 0, kInf, true},
+           {"search_radius", Kind::Number, "l0 or m", "null", "Smooth: kernel reach (2 l0).", 0, kInf, true},
+           {"smoothing_passes", Kind::Integer, "", "1", "Laplacian level-set filter passes.", 0, 50},
+           {"adaptivity", Kind::Number, "", "0", "Mesh adaptivity, 0 (uniform triangles) to 1.", 0, 1},
+           {"slab_thickness", Kind::Number, "m", "0.1",
+            "2D scenes: thickness of the slab the water is shown as.", 0, kInf, true},
        }},
       {"/collision",
        "Collision model: approaching velocity removed below a distance.",
@@ -268,6 +313,12 @@ class SectionReader {
     const double x = v.get<double>();
     checkRange(p, x, at(key));
     return x;
+  }
+
+  /// A number whose default is null: nullopt when absent.
+  std::optional<double> optionalNumber(const char* key) const {
+    if (value(param(key)).is_null()) return std::nullopt;
+    return number(key);
   }
 
   int integer(const char* key) const {
@@ -479,6 +530,23 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
                           dim);
     s.collisionDistance = r.number("distance");
     s.restitution = r.number("restitution");
+  }
+  {
+    const SectionReader r(root.value("water_surface", emptyObject()), "/water_surface",
+                          section("/water_surface"), file, dim);
+    WaterSurface& w = s.waterSurface;
+    w.method = r.word("method");
+    w.rasteriser = r.word("rasteriser");
+    w.lengthsInL0 = r.word("lengths") == "l0";
+    w.voxelSize = r.optionalNumber("voxel_size");
+    w.particleRadius = r.optionalNumber("particle_radius");
+    w.searchRadius = r.optionalNumber("search_radius");
+    w.smoothingPasses = r.integer("smoothing_passes");
+    w.adaptivity = r.number("adaptivity");
+    w.slabThickness = r.number("slab_thickness");
+    if (w.rasteriser == "openvdb" && dim == 2)
+      throw InputError(file, "/water_surface/rasteriser",
+                       "the openvdb rasteriser reads 3D scenes; 2D uses blocks");
   }
   if (top.has("tank")) {
     const SectionReader r(top.raw("tank"), "/tank", section("/tank"), file, dim);

@@ -125,3 +125,40 @@ TEST_F(SimulateCommand, FailureExitsWith4AndKeepsEarlierOutputs) {
   s << summary.rdbuf();
   EXPECT_NE(s.str().find("\"status\": \"failed\""), std::string::npos);
 }
+
+// `simulate --surface` writes a mesh beside every particle file; `mpscave surface` meshes one snapshot.
+TEST_F(SimulateCommand, SurfaceMeshesForEveryOutputAndFromASnapshot) {
+  const std::string scene = writeScene(kTiny);
+  const Result r = run("simulate " + scene + " --out " + (dir_ / "out").string() + " --quiet --surface");
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* name : {"surface_00000.ply", "surface_00001.ply", "surface_00002.ply"}) {
+    std::ifstream in(dir_ / "out" / name);
+    std::string magic;
+    std::getline(in, magic);
+    EXPECT_EQ(magic, "ply") << name;
+  }
+  std::stringstream summary;
+  summary << std::ifstream(dir_ / "out" / "summary.json").rdbuf();
+  EXPECT_NE(summary.str().find("\"surface\""), std::string::npos);
+
+  const std::string vtu = (dir_ / "out" / "particles_00002.vtu").string();
+  const Result s =
+      run("surface " + vtu + " --out " + (dir_ / "m.obj").string() + " --vdb " + (dir_ / "g.vdb").string());
+  ASSERT_EQ(s.code, 0) << s.output;
+  EXPECT_NE(s.output.find("triangles"), std::string::npos) << s.output;
+  EXPECT_GT(fs::file_size(dir_ / "m.obj"), 1000u);
+  EXPECT_GT(fs::file_size(dir_ / "g.vdb"), 100u);
+
+  // Bad input: exit 2 and a message naming the problem, nothing written.
+  Result bad = run("surface " + (dir_ / "missing.vtu").string() + " --out " + (dir_ / "x.ply").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find("missing.vtu"), std::string::npos) << bad.output;
+  bad = run("surface " + vtu + " --out " + (dir_ / "x.stl").string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find(".ply or .obj"), std::string::npos) << bad.output;
+  std::ofstream(dir_ / "broken.vtu")
+      << "<VTKFile type=\"UnstructuredGrid\" header_type=\"UInt32\"><Piece NumberOfPoints=\"3\">";
+  bad = run("surface " + (dir_ / "broken.vtu").string() + " --out " + (dir_ / "x.ply").string());
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_FALSE(fs::exists(dir_ / "x.ply"));
+}

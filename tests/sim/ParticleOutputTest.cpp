@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "mpscave/sim/Errors.hpp"
 #include "mpscave/sim/ParticleOutput.hpp"
 
 using namespace mpscave::sim;
@@ -15,6 +16,8 @@ Snapshot smallSnapshot() {
   Snapshot s;
   s.time = 0.25;
   s.step = 10;
+  s.l0 = 0.004;
+  s.dimension = 2;
   for (int i = 0; i < 5; ++i) {
     s.positions.emplace_back(0.1f * i, 0.2f, 0.0f);
     s.velocities.emplace_back(0.0f, -1.0f, 0.0f);
@@ -39,6 +42,38 @@ TEST(ParticleOutput, VtuNamesEveryArray) {
   const auto at = vtu.find("Name=\"pressure\"");
   const auto start = vtu.find('\n', at) + 11;
   EXPECT_EQ(vtu.substr(start, vtu.find('\n', start) - start).size(), 32u);
+}
+
+TEST(ParticleOutput, VtuReadsBackWhatWasWritten) {
+  const Snapshot s = smallSnapshot();
+  const auto path = (std::filesystem::temp_directory_path() / "mpscave_roundtrip.vtu").string();
+  writeFileAtomically(path, toVtu(s));
+  const Snapshot r = readVtu(path);
+  EXPECT_EQ(r.time, s.time);
+  EXPECT_EQ(r.step, s.step);
+  EXPECT_EQ(r.l0, s.l0);
+  EXPECT_EQ(r.dimension, s.dimension);
+  EXPECT_EQ(r.positions, s.positions);
+  EXPECT_EQ(r.velocities, s.velocities);
+  EXPECT_EQ(r.types, s.types);
+  EXPECT_EQ(r.fields, s.fields);
+}
+
+TEST(ParticleOutput, DamagedVtuIsReportedByArray) {
+  const auto path = (std::filesystem::temp_directory_path() / "mpscave_damaged.vtu").string();
+  std::string vtu = toVtu(smallSnapshot());
+  vtu.replace(vtu.find("NumberOfPoints=\"5\""), 17, "NumberOfPoints=\"6\"");
+  writeFileAtomically(path, vtu);
+  try {
+    readVtu(path);
+    FAIL() << "a damaged file was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("Points/position"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("truncated or damaged"), std::string::npos) << e.what();
+  }
+  writeFileAtomically(path, "<VTKFile type=\"PolyData\">");
+  EXPECT_THROW(readVtu(path), InputError);
+  EXPECT_THROW(readVtu(path + ".missing"), InputError);
 }
 
 TEST(ParticleOutput, SeriesWritesPvdCsvAndNoTemporaries) {

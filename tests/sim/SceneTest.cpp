@@ -138,3 +138,23 @@ TEST(Scene, DocumentationIsTheParameterTable) {
   EXPECT_NE(doc.str().find(sceneParameterTable()), std::string::npos)
       << "docs/scene-format.md is out of date: run scripts/update-docs";
 }
+
+TEST(Scene, WaterSurfaceSection) {
+  Scene s = parseScene(kValid, "ok.json");
+  EXPECT_EQ(s.waterSurface.method, "smooth");
+  EXPECT_FALSE(s.waterSurface.voxelSize.has_value());  // the method's measured default
+  s = parseScene(edited("\"time\"",
+                        "\"water_surface\": {\"method\": \"spheres\", \"voxel_size\": 0.4, "
+                        "\"smoothing_passes\": 3, \"slab_thickness\": 0.05}, \"time\""),
+                 "ok.json");
+  EXPECT_EQ(s.waterSurface.method, "spheres");
+  EXPECT_DOUBLE_EQ(*s.waterSurface.voxelSize, 0.4);
+  EXPECT_EQ(s.waterSurface.smoothingPasses, 3);
+  EXPECT_DOUBLE_EQ(s.waterSurface.slabThickness, 0.05);
+  EXPECT_EQ(errorOf(edited("\"time\"", "\"water_surface\": {\"method\": \"blobs\"}, \"time\"")).first,
+            "/water_surface/method");
+  EXPECT_EQ(errorOf(edited("\"time\"", "\"water_surface\": {\"voxel_size\": 0}, \"time\"")).first,
+            "/water_surface/voxel_size");
+  EXPECT_EQ(errorOf(edited("\"time\"", "\"water_surface\": {\"rasteriser\": \"openvdb\"}, \"time\"")).first,
+            "/water_surface/rasteriser");  // 3D only
+}

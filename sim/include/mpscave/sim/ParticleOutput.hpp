@@ -16,8 +16,13 @@ namespace mpscave::sim {
 void writeFileAtomically(const std::string& path, const std::string& content);
 
 /// One snapshot as a VTK XML UnstructuredGrid (vertex cells), base64-encoded binary arrays:
-/// position, velocity, pressure, number_density (n/n0), type (0 fluid, 1 wall, 2 dummy), surface.
+/// position, velocity, pressure, number_density (n/n0), type (0 fluid, 1 wall, 2 dummy), surface; field data
+/// TimeValue (s), Step, L0 (m) and Dimension.
 std::string toVtu(const Snapshot& snapshot);
+
+/// Reads a snapshot written by toVtu (inline base64 binary arrays, UInt32 headers). Throws InputError naming
+/// the file and what is missing or damaged; files of other writers are refused with that reason.
+Snapshot readVtu(const std::string& path);
 
 /// Output folder of one run: particles_NNNNN.vtu files, particles.pvd and diagnostics.csv.
 class OutputSeries {

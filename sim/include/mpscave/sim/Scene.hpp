@@ -42,6 +42,18 @@ struct Tank {
   int dummyLayers = 2;  ///< particles that only complete the number density
 };
 
+/// How the render layer builds the water surface (the simulator does not read it). Lengths in l0 or metres;
+/// unset lengths take the method's measured defaults (render::SurfaceSettings::forMethod).
+struct WaterSurface {
+  std::string method = "smooth";  ///< "smooth" or "spheres"
+  std::string rasteriser = "blocks";
+  bool lengthsInL0 = true;
+  std::optional<double> voxelSize, particleRadius, searchRadius;
+  int smoothingPasses = 1;
+  double adaptivity = 0.0;
+  double slabThickness = 0.1;  ///< m
+};
+
 struct Scene {
   std::string file;  ///< where it was loaded from (for messages)
   int version = 1;
@@ -86,6 +98,8 @@ struct Scene {
   std::vector<FluidBox> fluid;
   std::vector<Box> obstacles;
   Box domain;  ///< particles leaving it stop the run (default: around the tank and obstacles)
+
+  WaterSurface waterSurface;
 };
 
 /// Reads and validates a scene file. Throws InputError naming the file, the JSON pointer and what was
