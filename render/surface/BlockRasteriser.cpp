@@ -51,8 +51,7 @@ int tileOffset(int i, int j, int k) {
 /// Works in voxel units relative to the tile; rows along z are evaluated whole (8 lanes, branch-free) so
 /// that the compiler vectorises them.
 template <int Dim>
-void evaluateTile(const RasterJob& job, const std::vector<Eigen::Vector3f>& pts,
-                  const std::vector<std::uint32_t>& keys,
+void evaluateTile(const RasterJob& job, const std::vector<Eigen::Vector3f>& sorted,
                   const std::vector<std::pair<std::uint32_t, std::uint32_t>>& ranges,
                   const Eigen::Vector3i& o, Tile<Dim>& t, float* phi) {
   const float h = job.voxel, invH = 1.0f / h;
@@ -72,7 +71,10 @@ void evaluateTile(const RasterJob& job, const std::vector<Eigen::Vector3f>& pts,
   }
   for (const auto& [begin, end] : ranges) {
     for (std::uint32_t e = begin; e < end; ++e) {
-      const Eigen::Vector3f u = pts[keys[e]] * invH - base;
+      const Eigen::Vector3f u = sorted[e] - base;
+      // Cheap rejection first: most particles of the neighbouring blocks are out of reach of this tile.
+      if (u.x() < -reach || u.x() > kBlockDim - 1 + reach || u.y() < -reach || u.y() > kBlockDim - 1 + reach)
+        continue;
       const int i0 = std::max(0, static_cast<int>(std::ceil(u.x() - reach)));
       const int i1 = std::min(kBlockDim - 1, static_cast<int>(std::floor(u.x() + reach)));
       const int j0 = std::max(0, static_cast<int>(std::ceil(u.y() - reach)));
@@ -155,12 +157,18 @@ bool rasterise(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch
   tbb::parallel_sort(order.begin(), order.end());
   if (cancelled()) return false;
 
-  // keys[e]: particle index of entry e; occupied blocks with their first entry.
-  s.keys.resize(n);
+  // Positions in voxel units in block order (contiguous for the tiles); occupied blocks, first entries.
+  s.sorted.resize(n);
+  const float invH = 1.0f / h;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t e = r.begin(); e < r.end(); ++e) {
+      const Eigen::Vector3f& p = pts[order[e].second];
+      s.sorted[e] = Dim == 3 ? Eigen::Vector3f(p * invH) : Eigen::Vector3f(p.x() * invH, p.y() * invH, 0.0f);
+    }
+  });
   s.occupied.clear();
   s.occupiedStart.clear();
   for (std::size_t e = 0; e < n; ++e) {
-    s.keys[e] = order[e].second;
     if (e == 0 || order[e].first != order[e - 1].first) {
       s.occupied.push_back(order[e].first);
       s.occupiedStart.push_back(static_cast<std::uint32_t>(e));
@@ -206,7 +214,7 @@ bool rasterise(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch
             ranges.emplace_back(s.occupiedStart[q], s.occupiedStart[q + 1]);
           }
       float* phi = tiles[c].data();
-      evaluateTile<Dim>(job, pts, s.keys, ranges, b * kBlockDim, scratchTile, phi);
+      evaluateTile<Dim>(job, s.sorted, ranges, b * kBlockDim, scratchTile, phi);
       keep[c] = std::any_of(phi, phi + T::kSize, [&](float v) { return v < job.band; });
     }
   });

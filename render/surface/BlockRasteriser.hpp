@@ -45,9 +45,9 @@ struct RasterJob {
 /// Reusable memory of the rasteriser (kept between reconstructions).
 struct RasterScratch {
   std::vector<std::pair<std::uint64_t, std::uint32_t>> order;  ///< (block key, particle), sorted
-  std::vector<std::uint32_t> keys;                             ///< particle indices in block order
+  std::vector<Eigen::Vector3f> sorted;                         ///< positions in voxel units, in block order
   std::vector<std::uint64_t> occupied;                         ///< block keys holding particles
-  std::vector<std::uint32_t> occupiedStart;                    ///< first entry of each occupied block in keys
+  std::vector<std::uint32_t> occupiedStart;                    ///< first entry of each occupied block in sorted
   std::vector<std::uint64_t> candidates;                       ///< blocks some particle reaches
 };
 
