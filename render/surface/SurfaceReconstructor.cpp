@@ -127,8 +127,10 @@ TriangleMesh toTriangleMesh(const openvdb::FloatGrid& grid, double adaptivity) {
   const double d = grid.voxelSize()[0];
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, points.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+        // The sampler keeps a reference to the accessor: a named one that outlives it, not a temporary.
+        const openvdb::FloatGrid::ConstAccessor accessor = grid.getConstAccessor();
         openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sample(
-            grid.getConstAccessor(), grid.transform());
+            accessor, grid.transform());
         for (std::size_t i = r.begin(); i < r.end(); ++i) {
           const openvdb::Vec3d p(points[i]);
           openvdb::Vec3d g;
@@ -196,8 +198,9 @@ std::size_t LevelSet::activeVoxelCount() const {
 }
 
 double LevelSet::valueAt(const Eigen::Vector3d& point) const {
+  const openvdb::FloatGrid::ConstAccessor accessor = impl_->grid->getConstAccessor();  // outlives the sampler
   openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sample(
-      impl_->grid->getConstAccessor(), impl_->grid->transform());
+      accessor, impl_->grid->transform());
   return sample.wsSample(openvdb::Vec3d(point.x(), point.y(), point.z()));
 }
 
@@ -213,6 +216,22 @@ void LevelSet::writeVdb(const std::string& path) const {
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + ec.message());
+}
+
+std::shared_ptr<const LevelSet> LevelSet::readVdb(const std::string& path) {
+  initialiseOpenVdb();
+  try {
+    openvdb::io::File file(path);
+    file.open();
+    openvdb::GridPtrVecPtr grids = file.getGrids();
+    file.close();
+    for (const auto& base : *grids)
+      if (auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base))
+        return std::make_shared<const LevelSet>(std::make_unique<Impl>(Impl{grid}));
+  } catch (const openvdb::Exception& e) {
+    throw std::runtime_error(path + ": cannot read as OpenVDB: " + e.what());
+  }
+  throw std::runtime_error(path + ": holds no float grid");
 }
 
 // ---------------------------------------------------------------------------------------------------------

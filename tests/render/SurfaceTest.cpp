@@ -308,6 +308,13 @@ TEST(Surface, LevelSetIsWrittenAsVdb) {
   EXPECT_EQ(magic, 0x56444220) << "not an OpenVDB file";  // OPENVDB_MAGIC, "VDB "
   in.seekg(0, std::ios::end);
   EXPECT_GT(in.tellg(), 1000);
+  // OpenVDB reads it back: the same voxel size, band and values.
+  const auto back = LevelSet::readVdb(path);
+  EXPECT_EQ(back->voxelSize(), surface->levelSet->voxelSize());
+  EXPECT_EQ(back->activeVoxelCount(), surface->levelSet->activeVoxelCount());
+  for (double x = -0.06; x <= 0.06; x += 0.0037)
+    EXPECT_EQ(back->valueAt({x, 0.001, -0.002}), surface->levelSet->valueAt({x, 0.001, -0.002}));
+  EXPECT_THROW(LevelSet::readVdb(path + ".missing"), std::runtime_error);
 }
 
 }  // namespace

@@ -75,6 +75,8 @@ class LevelSet {
   double valueAt(const Eigen::Vector3d& point) const;
   /// Writes a .vdb file (grid "surface", class level set) that Houdini and Blender open. Atomic.
   void writeVdb(const std::string& path) const;
+  /// Reads the first float grid of a .vdb file. Throws std::runtime_error naming the file and the reason.
+  static std::shared_ptr<const LevelSet> readVdb(const std::string& path);
   const Impl& impl() const { return *impl_; }
 
  private:
