@@ -2,13 +2,25 @@
 # later, the EGL renderer. Depends on sim's Snapshot type.
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED COMPONENTS openvdb)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+find_package(PNG REQUIRED)
+find_package(assimp REQUIRED)
 
 add_library(mpscave_render STATIC
   surface/BlockRasteriser.cpp
   surface/SurfaceReconstructor.cpp  # OpenVDB
   surface/OpenVdbReference.cpp      # OpenVDB
-  src/TriangleMesh.cpp)
+  src/TriangleMesh.cpp
+  src/Camera.cpp
+  src/Image.cpp          # libpng
+  src/EglContext.cpp     # EGL (through epoxy)
+  src/Renderer.cpp       # GL (through epoxy)
+  src/MeshImport.cpp)    # assimp
 target_include_directories(mpscave_render PUBLIC include PRIVATE surface)
 target_link_libraries(mpscave_render
   PUBLIC mpscave_sim Eigen3::Eigen
-  PRIVATE mpscave_warnings TBB::tbb OpenVDB::openvdb)
+  PRIVATE mpscave_warnings TBB::tbb OpenVDB::openvdb PkgConfig::EPOXY PNG::PNG assimp::assimp)
+# Shaders are read at run time; the source tree's folder is the default (MPSCAVE_SHADERS overrides).
+set_source_files_properties(src/Renderer.cpp PROPERTIES
+  COMPILE_DEFINITIONS MPSCAVE_SHADER_DIR="${PROJECT_SOURCE_DIR}/shaders")

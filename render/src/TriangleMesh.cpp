@@ -24,6 +24,31 @@ bool endsWith(const std::string& s, const std::string& suffix) {
 
 }  // namespace
 
+TriangleMesh boxMesh(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
+  TriangleMesh m;
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+      Eigen::Vector3f n = Eigen::Vector3f::Zero();
+      n[axis] = side ? 1.0f : -1.0f;
+      const auto base = static_cast<std::uint32_t>(m.positions.size());
+      for (int k = 0; k < 4; ++k) {
+        Eigen::Vector3f p;
+        p[axis] = side ? hi[axis] : lo[axis];
+        p[u] = (k == 1 || k == 2) ? hi[u] : lo[u];
+        p[v] = (k >= 2) ? hi[v] : lo[v];
+        m.positions.push_back(p);
+        m.normals.push_back(n);
+      }
+      // (u, v) counter-clockwise seen along +axis; reversed on the low side.
+      if (side)
+        m.indices.insert(m.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+      else
+        m.indices.insert(m.indices.end(), {base, base + 2, base + 1, base, base + 3, base + 2});
+    }
+  return m;
+}
+
 double enclosedVolume(const TriangleMesh& m) {
   double v = 0.0;
   for (std::size_t t = 0; t < m.triangleCount(); ++t) {

@@ -7,6 +7,7 @@ MPSCAVE_PACKAGES=(
   libeigen3-dev libsuitesparse-dev libtbb-dev
   nlohmann-json3-dev libcli11-dev
   libopenvdb-dev libboost-dev libboost-iostreams-dev
+  libepoxy-dev libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libpng-dev libassimp-dev
   libgtest-dev libbenchmark-dev
 )
 

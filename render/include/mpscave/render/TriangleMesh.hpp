@@ -19,6 +19,9 @@ struct TriangleMesh {
   bool empty() const { return indices.empty(); }
 };
 
+/// An axis-aligned box with flat outward normals (24 vertices, 12 triangles).
+TriangleMesh boxMesh(const Eigen::Vector3f& min, const Eigen::Vector3f& max);
+
 /// Volume enclosed by a closed mesh (divergence theorem), m^3; positive when faces wind outward.
 double enclosedVolume(const TriangleMesh& mesh);
 
