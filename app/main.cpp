@@ -1,12 +1,15 @@
 // mpscave: parse the command line, run the command, turn errors into exit codes.
-//   0 success, 1 unexpected error, 2 bad input (scene file, arguments), 4 simulation failure.
+//   0 success, 1 unexpected error, 2 bad input (scene file, arguments), 3 no usable graphics (EGL),
+//   4 simulation failure.
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
 
+#include "RenderCommand.hpp"
 #include "SimulateCommand.hpp"
 #include "SurfaceCommand.hpp"
+#include "mpscave/render/EglContext.hpp"
 #include "mpscave/render/Surface.hpp"
 #include "mpscave/sim/Errors.hpp"
 #include "mpscave/sim/Scene.hpp"
@@ -44,6 +47,29 @@ int main(int argc, char** argv) {
   surf->add_option("--thickness", surface.slabThickness, "2D: slab thickness, m")->check(CLI::PositiveNumber);
   surf->add_flag("--quiet", surface.quiet, "No summary line");
 
+  mpscave::app::RenderOptions render;
+  CLI::App* ren = app.add_subcommand("render", "Render one frame of a mesh or a snapshot off-screen to PNG");
+  ren->add_option("--mesh", render.mesh, "Water mesh (.ply, .obj, ...)");
+  ren->add_option("--snapshot", render.snapshot, "Particle file (.vtu): its water surface, or --particles");
+  ren->add_option("--particles", render.particles,
+                  "Show the snapshot's particles coloured by this field "
+                  "(pressure, speed, type, number_density, surface)");
+  ren->add_flag("--all-particles", render.allParticles, "Particle view: wall and dummy particles too");
+  ren->add_option("--scene", render.scene, "Scene file whose /water_surface settings build the surface");
+  ren->add_option("--static", render.statics, "Static scene meshes (OBJ, glTF, PLY, STL)");
+  ren->add_option("--static-up", render.staticUp, "Up axis of the static mesh files: y (default) or z")
+      ->check(CLI::IsMember({"y", "z"}));
+  ren->add_option("--static-scale", render.staticScale, "Static mesh units in metres (0.001 for mm)")
+      ->check(CLI::PositiveNumber);
+  ren->add_option("--out", render.out, "Image file (.png)")->required();
+  ren->add_option("--eye", render.eye, "Camera position x,y,z (m); default: from the content")
+      ->delimiter(',');
+  ren->add_option("--target", render.target, "Point looked at x,y,z (m)")->delimiter(',');
+  ren->add_option("--fov", render.fov, "Vertical field of view, degrees")->check(CLI::Range(5.0, 170.0));
+  ren->add_option("--size", render.size, "WIDTHxHEIGHT (default 1280x1024)");
+  ren->add_option("--samples", render.samples, "MSAA samples (1-4 on llvmpipe)")->check(CLI::Range(1, 16));
+  ren->add_flag("--quiet", render.quiet, "No summary line");
+
   CLI::App* params = app.add_subcommand("scene-params", "Print the scene file parameter table (Markdown)");
 
   try {
@@ -54,6 +80,7 @@ int main(int argc, char** argv) {
   try {
     if (*sim) return mpscave::app::runSimulateCommand(simulate);
     if (*surf) return mpscave::app::runSurfaceCommand(surface);
+    if (*ren) return mpscave::app::runRenderCommand(render);
     if (*params) {
       std::fputs(mpscave::sim::sceneParameterTable().c_str(), stdout);
       return 0;
@@ -64,6 +91,9 @@ int main(int argc, char** argv) {
   } catch (const mpscave::render::SurfaceInputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
+  } catch (const mpscave::render::GraphicsUnavailable& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 3;
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;

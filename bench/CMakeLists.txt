@@ -5,3 +5,6 @@ target_compile_definitions(mpscave_bench_sim PRIVATE MPSCAVE_ASSETS="${PROJECT_S
 
 add_executable(mpscave_bench_surface surface_bench.cpp)
 target_link_libraries(mpscave_bench_surface PRIVATE mpscave_render mpscave_warnings TBB::tbb CLI11::CLI11)
+
+add_executable(mpscave_bench_render render_bench.cpp)
+target_link_libraries(mpscave_bench_render PRIVATE mpscave_render mpscave_warnings CLI11::CLI11)

@@ -18,8 +18,9 @@ struct Result {
   std::string output;  // stdout and stderr
 };
 
-Result run(const std::string& arguments) {
-  const std::string command = std::string(MPSCAVE_BINARY) + " " + arguments + " 2>&1";
+Result run(const std::string& arguments, const std::string& environment = "") {
+  const std::string command = (environment.empty() ? "" : environment + " ") + std::string(MPSCAVE_BINARY) +
+                              " " + arguments + " 2>&1";
   Result r;
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return r;
@@ -161,4 +162,29 @@ TEST_F(SimulateCommand, SurfaceMeshesForEveryOutputAndFromASnapshot) {
   bad = run("surface " + (dir_ / "broken.vtu").string() + " --out " + (dir_ / "x.ply").string());
   EXPECT_EQ(bad.code, 2) << bad.output;
   EXPECT_FALSE(fs::exists(dir_ / "x.ply"));
+}
+
+// `mpscave render`: a PNG from a snapshot's surface and from its particles; no EGL gives exit code 3 and
+// a message, not a crash.
+TEST_F(SimulateCommand, RenderWritesPngsAndReportsMissingGraphics) {
+  const std::string scene = writeScene(kTiny);
+  ASSERT_EQ(run("simulate " + scene + " --out " + (dir_ / "out").string() + " --quiet").code, 0);
+  const std::string vtu = (dir_ / "out" / "particles_00002.vtu").string();
+  Result r = run("render --snapshot " + vtu + " --out " + (dir_ / "water.png").string() + " --size 96x64");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_GT(fs::file_size(dir_ / "water.png"), 1000u);
+  r = run("render --snapshot " + vtu + " --particles pressure --out " + (dir_ / "p.png").string() +
+          " --size 96x64");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("colour legend: pressure"), std::string::npos) << r.output;
+  r = run("render --snapshot " + vtu + " --particles vorticity --out " + (dir_ / "v.png").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("no particle field \"vorticity\""), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "v.png"));
+  // No EGL vendor library: glvnd finds nothing to load.
+  r = run("render --snapshot " + vtu + " --out " + (dir_ / "none.png").string(),
+          "__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent/egl_vendor.json");
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("no usable EGL"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "none.png"));
 }
