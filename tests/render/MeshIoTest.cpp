@@ -1,10 +1,13 @@
-// Mesh files: PLY round trip, OBJ contents, unknown extensions.
+// Mesh files: PLY round trip, OBJ contents, unknown extensions; static meshes through assimp.
 
 #include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 
 #include <fstream>
 #include <sstream>
 
+#include "mpscave/render/MeshImport.hpp"
 #include "mpscave/render/TriangleMesh.hpp"
 
 namespace mpscave::render {
@@ -65,6 +68,36 @@ TEST(MeshIo, UnknownExtensionAndBrokenFilesAreReported) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("ends before"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+}  // namespace mpscave::render
+
+namespace mpscave::render {
+namespace {
+
+// Static meshes through assimp: units and up axis are applied, normals kept outward.
+TEST(MeshImport, ObjAndPlyWithScaleAndUpAxis) {
+  const TriangleMesh box = boxMesh({0, 0, 0}, {1000, 2000, 3000});  // millimetres, y up in the file
+  for (const char* ext : {".obj", ".ply"}) {
+    const std::string path = ::testing::TempDir() + "/mpscave_import" + ext;
+    writeMesh(box, path);
+    ImportOptions o;
+    o.scale = 0.001;
+    o.fileUp = UpAxis::Y;
+    o.sceneUp = UpAxis::Z;
+    o.translation = {0.5f, 0.0f, 0.0f};
+    const SceneMesh m = importMesh(path, o);
+    ASSERT_EQ(m.mesh.triangleCount(), 12u) << ext;
+    Eigen::Vector3f lo = m.mesh.positions[0], hi = lo;
+    for (const auto& p : m.mesh.positions) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+    // File (x, y, z) -> scene (x, -z, y): 1 m wide, 3 m deep (negative y), 2 m high (z up).
+    EXPECT_TRUE(lo.isApprox(Eigen::Vector3f(0.5f, -3.0f, 0.0f), 1e-5f)) << ext << " " << lo.transpose();
+    EXPECT_TRUE(hi.isApprox(Eigen::Vector3f(1.5f, 0.0f, 2.0f), 1e-5f)) << ext << " " << hi.transpose();
+    EXPECT_GT(enclosedVolume(m.mesh), 0.0) << ext << ": faces wind inward after the axis change";
+    EXPECT_NEAR(enclosedVolume(m.mesh), 6.0, 1e-3) << ext;
+  }
+  EXPECT_THROW(importMesh(::testing::TempDir() + "/missing.obj"), std::runtime_error);
 }
 
 }  // namespace
