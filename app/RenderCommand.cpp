@@ -53,6 +53,7 @@ int runRenderCommand(const RenderOptions& o) {
       water = render::SurfaceReconstructor(s).reconstruct(*snapshot)->mesh;
     }
   }
+  if (!o.up.empty()) planar = o.up == "y";  // y up: the 2D slabs' convention
   const Eigen::Vector3f up = planar ? Eigen::Vector3f::UnitY() : Eigen::Vector3f::UnitZ();
   std::vector<render::SceneMesh> statics;
   for (const auto& path : o.statics) {
@@ -78,6 +79,7 @@ int runRenderCommand(const RenderOptions& o) {
 
   render::RenderSettings settings;
   settings.up = up;
+  if (planar) settings.sunDirection = {0.4f, 0.85f, 0.3f};  // the same sun, for a y-up world
   settings.samples = o.samples;
   settings.groundOrigin = centre;
   settings.groundOrigin[planar ? 1 : 2] = box.min()[planar ? 1 : 2];

@@ -16,6 +16,7 @@ struct RenderOptions {
   std::vector<std::string> statics;  ///< static meshes (assimp), y-up files unless staticUp is "z"
   std::string staticUp = "y";
   double staticScale = 1.0;
+  std::string up;                   ///< "y" or "z"; default: y for 2D snapshots, z otherwise
   std::string out;                  ///< .png
   std::vector<double> eye, target;  ///< m; default: from the content's bounds
   double fov = 50.0;                ///< degrees, vertical

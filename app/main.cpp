@@ -62,6 +62,9 @@ int main(int argc, char** argv) {
   ren->add_option("--static-scale", render.staticScale, "Static mesh units in metres (0.001 for mm)")
       ->check(CLI::PositiveNumber);
   ren->add_option("--out", render.out, "Image file (.png)")->required();
+  ren->add_option("--up", render.up,
+                  "World up axis: y (2D slabs) or z; default from the snapshot, z for meshes")
+      ->check(CLI::IsMember({"y", "z"}));
   ren->add_option("--eye", render.eye, "Camera position x,y,z (m); default: from the content")
       ->delimiter(',');
   ren->add_option("--target", render.target, "Point looked at x,y,z (m)")->delimiter(',');
