@@ -17,11 +17,6 @@
 namespace mpscave::app {
 namespace {
 
-bool endsWith(const std::string& s, const char* suffix) {
-  const std::string x(suffix);
-  return s.size() >= x.size() && s.compare(s.size() - x.size(), x.size(), x) == 0;
-}
-
 Eigen::Vector3f vector3(const std::vector<double>& v, const char* option) {
   if (v.size() != 3) throw std::invalid_argument(std::string(option) + " expects x,y,z");
   return Eigen::Vector3d(v[0], v[1], v[2]).cast<float>();
@@ -31,7 +26,8 @@ Eigen::Vector3f vector3(const std::vector<double>& v, const char* option) {
 
 int runRenderCommand(const RenderOptions& o) {
   if (o.mesh.empty() == o.snapshot.empty()) throw std::invalid_argument("give one of --mesh and --snapshot");
-  if (!endsWith(o.out, ".png")) throw std::invalid_argument("--out " + o.out + ": expected a .png file name");
+  if (!render::hasSuffix(o.out, ".png"))
+    throw std::invalid_argument("--out " + o.out + ": expected a .png file name");
   int width = 0, height = 0;
   if (std::sscanf(o.size.c_str(), "%dx%d", &width, &height) != 2 || width < 8 || height < 8 ||
       width > 16384 || height > 16384)
@@ -42,8 +38,8 @@ int runRenderCommand(const RenderOptions& o) {
   std::optional<sim::Snapshot> snapshot;
   bool planar = false;
   if (!o.mesh.empty()) {
-    water = endsWith(o.mesh, ".ply") ? render::readPly(o.mesh)
-                                     : render::importMesh(o.mesh, {1.0, render::UpAxis::Z}).mesh;
+    water = render::hasSuffix(o.mesh, ".ply") ? render::readPly(o.mesh)
+                                              : render::importMesh(o.mesh, {1.0, render::UpAxis::Z}).mesh;
   } else {
     snapshot = sim::readVtu(o.snapshot);
     planar = snapshot->dimension == 2;

@@ -29,13 +29,9 @@ render::SurfaceSettings surfaceSettingsFor(const sim::WaterSurface& w) {
 }
 
 int runSurfaceCommand(const SurfaceOptions& o) {
-  auto endsWith = [](const std::string& a, const char* b) {
-    const std::string suffix(b);
-    return a.size() >= suffix.size() && a.compare(a.size() - suffix.size(), suffix.size(), suffix) == 0;
-  };
-  if (!endsWith(o.out, ".ply") && !endsWith(o.out, ".obj"))
+  if (!render::isMeshFileName(o.out))
     throw std::invalid_argument("--out " + o.out + ": expected a .ply or .obj file name");
-  if (!o.vdb.empty() && !endsWith(o.vdb, ".vdb"))
+  if (!o.vdb.empty() && !render::hasSuffix(o.vdb, ".vdb"))
     throw std::invalid_argument("--vdb " + o.vdb + ": expected a .vdb file name");
   const sim::Snapshot snapshot = sim::readVtu(o.snapshot);
   render::SurfaceSettings s;

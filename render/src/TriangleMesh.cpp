@@ -18,11 +18,11 @@ void append(std::string& out, const T& value) {
   out.append(reinterpret_cast<const char*>(&value), sizeof(T));
 }
 
-bool endsWith(const std::string& s, const std::string& suffix) {
+}  // namespace
+
+bool hasSuffix(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
-
-}  // namespace
 
 TriangleMesh boxMesh(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
   TriangleMesh m;
@@ -112,9 +112,9 @@ void writeObj(const TriangleMesh& mesh, const std::string& path) {
 }
 
 void writeMesh(const TriangleMesh& mesh, const std::string& path) {
-  if (endsWith(path, ".ply"))
+  if (hasSuffix(path, ".ply"))
     writePly(mesh, path);
-  else if (endsWith(path, ".obj"))
+  else if (hasSuffix(path, ".obj"))
     writeObj(mesh, path);
   else
     throw std::invalid_argument("cannot write mesh " + path + ": expected a .ply or .obj file name");

@@ -160,12 +160,14 @@ bool rasterise(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch
   // Positions in voxel units in block order (contiguous for the tiles); occupied blocks, first entries.
   s.sorted.resize(n);
   const float invH = 1.0f / h;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t e = r.begin(); e < r.end(); ++e) {
-      const Eigen::Vector3f& p = pts[order[e].second];
-      s.sorted[e] = Dim == 3 ? Eigen::Vector3f(p * invH) : Eigen::Vector3f(p.x() * invH, p.y() * invH, 0.0f);
-    }
-  });
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, n, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t e = r.begin(); e < r.end(); ++e) {
+          const Eigen::Vector3f& p = pts[order[e].second];
+          s.sorted[e] =
+              Dim == 3 ? Eigen::Vector3f(p * invH) : Eigen::Vector3f(p.x() * invH, p.y() * invH, 0.0f);
+        }
+      });
   s.occupied.clear();
   s.occupiedStart.clear();
   for (std::size_t e = 0; e < n; ++e) {
@@ -195,8 +197,11 @@ bool rasterise(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch
   // 3. Evaluate every candidate tile in parallel; keep those not entirely outside.
   using T = Tile<Dim>;
   const std::size_t nc = s.candidates.size();
-  std::vector<std::array<float, T::kSize>> tiles(nc);
-  std::vector<char> keep(nc, 0);
+  // Reused between reconstructions: no allocation per frame once the sizes have settled.
+  s.tiles.resize(nc * T::kSize);
+  s.keep.assign(nc, 0);
+  float* const tiles = s.tiles.data();
+  std::vector<char>& keep = s.keep;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nc, 4), [&](const tbb::blocked_range<std::size_t>& r) {
     T scratchTile;
     std::vector<std::pair<std::uint32_t, std::uint32_t>> ranges;
@@ -213,7 +218,7 @@ bool rasterise(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch
             const std::size_t q = static_cast<std::size_t>(it - s.occupied.begin());
             ranges.emplace_back(s.occupiedStart[q], s.occupiedStart[q + 1]);
           }
-      float* phi = tiles[c].data();
+      float* phi = tiles + c * T::kSize;
       evaluateTile<Dim>(job, s.sorted, ranges, b * kBlockDim, scratchTile, phi);
       keep[c] = std::any_of(phi, phi + T::kSize, [&](float v) { return v < job.band; });
     }
@@ -224,7 +229,10 @@ bool rasterise(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch
   if constexpr (Dim == 3) {
     for (std::size_t c = 0; c < nc; ++c) {
       if (!keep[c]) continue;
-      out.push_back(VoxelBlock{unpackKey(s.candidates[c]) * kBlockDim, tiles[c]});
+      VoxelBlock block;
+      block.origin = unpackKey(s.candidates[c]) * kBlockDim;
+      std::copy_n(tiles + c * T::kSize, kBlockVoxels, block.phi.begin());
+      out.push_back(block);
     }
   } else {
     // Extrude each column tile over the slab |z| <= slabHalf: phi = max(phi_2d, |z| - slabHalf).
@@ -239,7 +247,7 @@ bool rasterise(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch
         bool any = false;
         for (int i = 0; i < kBlockDim; ++i)
           for (int j = 0; j < kBlockDim; ++j) {
-            const float column = tiles[c][tileOffset<2>(i, j, 0)];
+            const float column = tiles[c * T::kSize + tileOffset<2>(i, j, 0)];
             for (int k = 0; k < kBlockDim; ++k) {
               const float zDist = std::abs((block.origin.z() + k) * h) - job.slabHalf;
               const float v = std::clamp(std::max(column, zDist), -job.band, job.band);

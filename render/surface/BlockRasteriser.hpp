@@ -47,8 +47,10 @@ struct RasterScratch {
   std::vector<std::pair<std::uint64_t, std::uint32_t>> order;  ///< (block key, particle), sorted
   std::vector<Eigen::Vector3f> sorted;                         ///< positions in voxel units, in block order
   std::vector<std::uint64_t> occupied;                         ///< block keys holding particles
-  std::vector<std::uint32_t> occupiedStart;                    ///< first entry of each occupied block in sorted
-  std::vector<std::uint64_t> candidates;                       ///< blocks some particle reaches
+  std::vector<std::uint32_t> occupiedStart;  ///< first entry of each occupied block in sorted
+  std::vector<std::uint64_t> candidates;     ///< blocks some particle reaches
+  std::vector<float> tiles;                  ///< field values of every candidate tile
+  std::vector<char> keep;                    ///< candidate tile not entirely outside
 };
 
 /// Fills `out` with every block that holds a voxel inside the band or inside the water (blocks that are

@@ -42,6 +42,13 @@ void writeObj(const TriangleMesh& mesh, const std::string& path);
 /// faces). Throws std::runtime_error naming the file and what is wrong.
 TriangleMesh readPly(const std::string& path);
 
+/// True when `path` ends with `suffix` (e.g. ".png"); the one extension check of the commands.
+bool hasSuffix(const std::string& path, const std::string& suffix);
+/// True for the names writeMesh accepts (.ply, .obj).
+inline bool isMeshFileName(const std::string& path) {
+  return hasSuffix(path, ".ply") || hasSuffix(path, ".obj");
+}
+
 /// Writes by extension: .ply or .obj. Throws std::invalid_argument for any other extension.
 void writeMesh(const TriangleMesh& mesh, const std::string& path);
 
