@@ -121,29 +121,38 @@ struct GpuMesh {
   bool checker = false;
 };
 
-GpuMesh upload(const TriangleMesh& m) {
-  GpuMesh g;
+/// Fills `g` with the mesh. The buffer and vertex-array names are made once and reused, so that a mesh
+/// replaced every frame (the live water) costs one data upload, not new GL objects.
+void upload(const TriangleMesh& m, GpuMesh& g) {
   std::vector<float> interleaved(m.vertexCount() * 6);
+  g.bounds.setEmpty();
   for (std::size_t i = 0; i < m.vertexCount(); ++i) {
     for (int a = 0; a < 3; ++a) interleaved[6 * i + a] = m.positions[i][a];
     for (int a = 0; a < 3; ++a) interleaved[6 * i + 3 + a] = m.normals[i][a];
     g.bounds.extend(m.positions[i]);
   }
-  g.vao = gl::vertexArray();
-  g.vbo = gl::buffer();
-  g.ebo = gl::buffer();
+  if (!g.vao) {
+    g.vao = gl::vertexArray();
+    g.vbo = gl::buffer();
+    g.ebo = gl::buffer();
+    glVertexArrayVertexBuffer(g.vao.get(), 0, g.vbo.get(), 0, 6 * sizeof(float));
+    glVertexArrayElementBuffer(g.vao.get(), g.ebo.get());
+    for (GLuint a = 0; a < 2; ++a) {
+      glEnableVertexArrayAttrib(g.vao.get(), a);
+      glVertexArrayAttribFormat(g.vao.get(), a, 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
+      glVertexArrayAttribBinding(g.vao.get(), a, 0);
+    }
+  }
   glNamedBufferData(g.vbo.get(), static_cast<GLsizeiptr>(interleaved.size() * sizeof(float)),
                     interleaved.data(), GL_STATIC_DRAW);
   glNamedBufferData(g.ebo.get(), static_cast<GLsizeiptr>(m.indices.size() * sizeof(std::uint32_t)),
                     m.indices.data(), GL_STATIC_DRAW);
-  glVertexArrayVertexBuffer(g.vao.get(), 0, g.vbo.get(), 0, 6 * sizeof(float));
-  glVertexArrayElementBuffer(g.vao.get(), g.ebo.get());
-  for (GLuint a = 0; a < 2; ++a) {
-    glEnableVertexArrayAttrib(g.vao.get(), a);
-    glVertexArrayAttribFormat(g.vao.get(), a, 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
-    glVertexArrayAttribBinding(g.vao.get(), a, 0);
-  }
   g.indexCount = static_cast<GLsizei>(m.indices.size());
+}
+
+GpuMesh upload(const TriangleMesh& m) {
+  GpuMesh g;
+  upload(m, g);
   return g;
 }
 
@@ -523,7 +532,7 @@ const RenderSettings& Renderer::settings() const {
 }
 
 void Renderer::setWater(const TriangleMesh& mesh) {
-  impl_->waterMesh = upload(mesh);
+  upload(mesh, impl_->waterMesh);
   impl_->haveWater = true;
 }
 
@@ -574,17 +583,19 @@ void Renderer::setParticles(const sim::Snapshot& s, const ParticleColouring& c) 
   r.rangeMin = lo;
   r.rangeMax = hi;
   r.particleDiameter = c.pointSize > 0 ? c.pointSize : static_cast<float>(s.l0 > 0 ? s.l0 : 0.01);
-  r.particleVao = gl::vertexArray();
-  r.particleVbo = gl::buffer();
+  if (!r.particleVao) {  // made once; later snapshots only replace the data
+    r.particleVao = gl::vertexArray();
+    r.particleVbo = gl::buffer();
+    glVertexArrayVertexBuffer(r.particleVao.get(), 0, r.particleVbo.get(), 0, 4 * sizeof(float));
+    glEnableVertexArrayAttrib(r.particleVao.get(), 0);
+    glVertexArrayAttribFormat(r.particleVao.get(), 0, 3, GL_FLOAT, GL_FALSE, 0);
+    glVertexArrayAttribBinding(r.particleVao.get(), 0, 0);
+    glEnableVertexArrayAttrib(r.particleVao.get(), 1);
+    glVertexArrayAttribFormat(r.particleVao.get(), 1, 1, GL_FLOAT, GL_FALSE, 3 * sizeof(float));
+    glVertexArrayAttribBinding(r.particleVao.get(), 1, 0);
+  }
   glNamedBufferData(r.particleVbo.get(), static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(),
                     GL_STATIC_DRAW);
-  glVertexArrayVertexBuffer(r.particleVao.get(), 0, r.particleVbo.get(), 0, 4 * sizeof(float));
-  glEnableVertexArrayAttrib(r.particleVao.get(), 0);
-  glVertexArrayAttribFormat(r.particleVao.get(), 0, 3, GL_FLOAT, GL_FALSE, 0);
-  glVertexArrayAttribBinding(r.particleVao.get(), 0, 0);
-  glEnableVertexArrayAttrib(r.particleVao.get(), 1);
-  glVertexArrayAttribFormat(r.particleVao.get(), 1, 1, GL_FLOAT, GL_FALSE, 3 * sizeof(float));
-  glVertexArrayAttribBinding(r.particleVao.get(), 1, 0);
   r.particleCount = static_cast<GLsizei>(data.size() / 4);
   r.showParticles = true;
 }
