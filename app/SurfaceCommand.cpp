@@ -34,20 +34,16 @@ int runSurfaceCommand(const SurfaceOptions& o) {
   if (!o.vdb.empty() && !render::hasSuffix(o.vdb, ".vdb"))
     throw std::invalid_argument("--vdb " + o.vdb + ": expected a .vdb file name");
   const sim::Snapshot snapshot = sim::readVtu(o.snapshot);
-  render::SurfaceSettings s;
-  if (!o.scene.empty()) {
-    s = surfaceSettingsFor(sim::loadScene(o.scene).waterSurface);
-  } else if (o.method) {
-    s = render::SurfaceSettings::forMethod(*o.method == "spheres" ? render::SurfaceMethod::Spheres
-                                                                  : render::SurfaceMethod::Smooth);
-  }
+  // The scene's section (or its defaults), the method word replaced if given: one path to the settings.
+  sim::WaterSurface section = o.scene.empty() ? sim::WaterSurface{} : sim::loadScene(o.scene).waterSurface;
+  if (o.method) section.method = *o.method;
+  render::SurfaceSettings s = surfaceSettingsFor(section);
   if (o.voxelSize) s.voxelSize = *o.voxelSize;
   if (o.particleRadius) s.particleRadius = *o.particleRadius;
   if (o.searchRadius) s.searchRadius = *o.searchRadius;
   if (o.adaptivity) s.adaptivity = *o.adaptivity;
   if (o.slabThickness) s.slabThickness = *o.slabThickness;
   if (o.smoothingPasses) s.smoothingPasses = *o.smoothingPasses;
-  if (snapshot.dimension == 2) s.rasteriser = render::Rasteriser::Blocks;
 
   render::SurfaceReconstructor reconstructor(s);
   const render::Surface surface = *reconstructor.reconstruct(snapshot);
