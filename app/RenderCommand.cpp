@@ -75,7 +75,6 @@ int runRenderCommand(const RenderOptions& o) {
 
   render::RenderSettings settings;
   settings.up = up;
-  if (planar) settings.sunDirection = {0.4f, 0.85f, 0.3f};  // the same sun, for a y-up world
   settings.samples = o.samples;
   settings.groundOrigin = centre;
   settings.groundOrigin[planar ? 1 : 2] = box.min()[planar ? 1 : 2];

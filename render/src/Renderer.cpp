@@ -269,7 +269,10 @@ struct Renderer::Impl {
   ViewBuffers view;
   std::vector<TargetBuffer> targets;
 
-  Eigen::Vector3f sun() const { return settings.sunDirection.normalized(); }
+  Eigen::Vector3f sun() const {
+    return Eigen::Quaternionf::FromTwoVectors(Eigen::Vector3f::UnitZ(), up()) *
+           settings.sunDirection.normalized();
+  }
   Eigen::Vector3f up() const { return settings.up.normalized(); }
 
   void shadowPass() {

@@ -29,10 +29,12 @@ struct SceneMesh {
 };
 
 struct RenderSettings {
-  int samples = 4;                                   ///< MSAA samples (llvmpipe gives at most 4)
-  Eigen::Vector3f up{0.0f, 0.0f, 1.0f};              ///< world up: z in 3D scenes, y for 2D slabs
-  Eigen::Vector3f sunDirection{0.4f, -0.3f, 0.85f};  ///< towards the sun (normalised when used)
-  bool ground = true;                                ///< a checkered ground plane through `groundOrigin`
+  int samples = 4;                       ///< MSAA samples (llvmpipe gives at most 4)
+  Eigen::Vector3f up{0.0f, 0.0f, 1.0f};  ///< world up: z in 3D scenes, y for 2D slabs
+  /// Towards the sun, given as in a z-up world (normalised when used) and turned with `up`, so that one
+  /// sun serves z-up scenes and y-up 2D slabs alike.
+  Eigen::Vector3f sunDirection{0.4f, -0.3f, 0.85f};
+  bool ground = true;  ///< a checkered ground plane through `groundOrigin`
   Eigen::Vector3f groundOrigin = Eigen::Vector3f::Zero();
   float checkerSize = 0.1f;    ///< m
   float groundExtent = 20.0f;  ///< m, half size
