@@ -42,6 +42,7 @@ set_target_properties(SuiteSparse::cholmod PROPERTIES IMPORTED_LOCATION "${CHOLM
 
 add_subdirectory(sim)
 add_subdirectory(render)
+add_subdirectory(vr)
 add_subdirectory(app)
 
 if(MPSCAVE_BUILD_TESTS)

@@ -5,4 +5,5 @@ get_filename_component(MPSCAVE_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data
 set(MPSCAVE_ASSETS "${PROJECT_SOURCE_DIR}/assets")
 add_subdirectory(sim)
 add_subdirectory(render)
+add_subdirectory(vr)
 add_subdirectory(app)
