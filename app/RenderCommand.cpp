@@ -4,6 +4,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "SurfaceCommand.hpp"
@@ -13,113 +16,271 @@
 #include "mpscave/render/Renderer.hpp"
 #include "mpscave/render/Surface.hpp"
 #include "mpscave/sim/ParticleOutput.hpp"
+#include "mpscave/vr/Display.hpp"
+#include "mpscave/vr/Navigation.hpp"
+#include "mpscave/vr/Offscreen.hpp"
+#include "mpscave/vr/Tracking.hpp"
 
 namespace mpscave::app {
 namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
 
 Eigen::Vector3f vector3(const std::vector<double>& v, const char* option) {
   if (v.size() != 3) throw std::invalid_argument(std::string(option) + " expects x,y,z");
   return Eigen::Vector3d(v[0], v[1], v[2]).cast<float>();
 }
 
-}  // namespace
-
-int runRenderCommand(const RenderOptions& o) {
-  if (o.mesh.empty() == o.snapshot.empty()) throw std::invalid_argument("give one of --mesh and --snapshot");
-  if (!render::hasSuffix(o.out, ".png"))
-    throw std::invalid_argument("--out " + o.out + ": expected a .png file name");
-  int width = 0, height = 0;
-  if (std::sscanf(o.size.c_str(), "%dx%d", &width, &height) != 2 || width < 8 || height < 8 ||
-      width > 16384 || height > 16384)
-    throw std::invalid_argument("--size " + o.size + ": expected WIDTHxHEIGHT, e.g. 1280x1024");
-
-  // Load everything before the GPU: bad input is reported first.
+/// What is drawn, loaded before any GPU work so that bad input is reported first.
+struct Content {
   render::TriangleMesh water;
   std::optional<sim::Snapshot> snapshot;
-  bool planar = false;
+  std::optional<sim::Scene> scene;
+  std::vector<render::SceneMesh> statics;
+  bool planar = false;  ///< y up (2D slabs) instead of z up
+  Eigen::AlignedBox3f box;
+  Eigen::Vector3f up() const { return planar ? Eigen::Vector3f::UnitY() : Eigen::Vector3f::UnitZ(); }
+  Eigen::Vector3f centre() const { return box.center(); }
+  float radius() const { return std::max(0.5f * box.diagonal().norm(), 0.05f); }
+  float floor() const { return box.min()[planar ? 1 : 2]; }
+};
+
+Content loadContent(const RenderOptions& o) {
+  if (o.mesh.empty() == o.snapshot.empty()) throw std::invalid_argument("give one of --mesh and --snapshot");
+  Content c;
+  if (!o.scene.empty()) c.scene = sim::loadScene(o.scene);
   if (!o.mesh.empty()) {
-    water = render::hasSuffix(o.mesh, ".ply") ? render::readPly(o.mesh)
-                                              : render::importMesh(o.mesh, {1.0, render::UpAxis::Z}).mesh;
+    c.water = render::hasSuffix(o.mesh, ".ply") ? render::readPly(o.mesh)
+                                                : render::importMesh(o.mesh, {1.0, render::UpAxis::Z}).mesh;
   } else {
-    snapshot = sim::readVtu(o.snapshot);
-    planar = snapshot->dimension == 2;
+    c.snapshot = sim::readVtu(o.snapshot);
+    c.planar = c.snapshot->dimension == 2;
     if (o.particles.empty()) {
-      render::SurfaceSettings s = o.scene.empty() ? render::SurfaceSettings{}
-                                                  : surfaceSettingsFor(sim::loadScene(o.scene).waterSurface);
-      water = render::SurfaceReconstructor(s).reconstruct(*snapshot)->mesh;
+      const render::SurfaceSettings s = c.scene ? surfaceSettingsFor(c.scene->waterSurface) : render::SurfaceSettings{};
+      c.water = render::SurfaceReconstructor(s).reconstruct(*c.snapshot)->mesh;
     }
   }
-  if (!o.up.empty()) planar = o.up == "y";  // y up: the 2D slabs' convention
-  const Eigen::Vector3f up = planar ? Eigen::Vector3f::UnitY() : Eigen::Vector3f::UnitZ();
-  std::vector<render::SceneMesh> statics;
+  if (!o.up.empty()) c.planar = o.up == "y";  // y up: the 2D slabs' convention
   for (const auto& path : o.statics) {
     render::ImportOptions io;
     io.scale = o.staticScale;
     io.fileUp = o.staticUp == "z" ? render::UpAxis::Z : render::UpAxis::Y;
-    io.sceneUp = planar ? render::UpAxis::Y : render::UpAxis::Z;
-    statics.push_back(render::importMesh(path, io));
+    io.sceneUp = c.planar ? render::UpAxis::Y : render::UpAxis::Z;
+    c.statics.push_back(render::importMesh(path, io));
   }
-
   // The content's bounds place the ground and the default camera.
-  Eigen::AlignedBox3f box;
-  for (const auto& p : water.positions) box.extend(p);
-  if (snapshot && !o.particles.empty())
-    for (std::size_t i = 0; i < snapshot->size(); ++i)
-      if (o.allParticles || snapshot->types[i] == sim::ParticleType::Fluid)
-        box.extend(snapshot->positions[i]);
-  for (const auto& m : statics)
-    for (const auto& p : m.mesh.positions) box.extend(p);
-  if (box.isEmpty()) box.extend(Eigen::Vector3f::Zero());
-  const Eigen::Vector3f centre = box.center();
-  const float radius = std::max(0.5f * box.diagonal().norm(), 0.05f);
+  for (const auto& p : c.water.positions) c.box.extend(p);
+  if (c.snapshot && !o.particles.empty())
+    for (std::size_t i = 0; i < c.snapshot->size(); ++i)
+      if (o.allParticles || c.snapshot->types[i] == sim::ParticleType::Fluid) c.box.extend(c.snapshot->positions[i]);
+  for (const auto& m : c.statics)
+    for (const auto& p : m.mesh.positions) c.box.extend(p);
+  if (c.box.isEmpty()) c.box.extend(Eigen::Vector3f::Zero());
+  return c;
+}
 
-  render::RenderSettings settings;
-  settings.up = up;
-  settings.samples = o.samples;
-  settings.groundOrigin = centre;
-  settings.groundOrigin[planar ? 1 : 2] = box.min()[planar ? 1 : 2];
-  settings.checkerSize = std::pow(10.0f, std::round(std::log10(radius / 4.0f)));
+render::RenderSettings settingsFor(const Content& c, const RenderOptions& o) {
+  render::RenderSettings s;
+  s.up = c.up();
+  s.samples = o.samples;
+  s.groundOrigin = c.centre();
+  s.groundOrigin[c.planar ? 1 : 2] = c.floor();
+  s.checkerSize = std::pow(10.0f, std::round(std::log10(c.radius() / 4.0f)));
+  return s;
+}
+
+void fillRenderer(render::Renderer& renderer, const Content& c, const RenderOptions& o) {
+  if (!c.water.empty()) renderer.setWater(c.water);
+  renderer.setSceneMeshes(c.statics);
+  if (c.snapshot && !o.particles.empty()) {
+    render::ParticleColouring colouring;
+    colouring.field = o.particles;
+    colouring.fluidOnly = !o.allParticles;
+    renderer.setParticles(*c.snapshot, colouring);
+  }
+}
+
+/// The viewer's start: --viewer/--look-at, else the scene's /viewer, else on the floor in front of
+/// the content (its near side 1.5 m ahead: at a cube CAVE's front wall, inside an HMD's view), facing it.
+vr::Navigation startNavigation(const Content& c, const RenderOptions& o) {
+  const vr::WorldUp up = c.planar ? vr::WorldUp::Y : vr::WorldUp::Z;
+  std::optional<Eigen::Vector3f> position, target;
+  if (!o.viewer.empty()) position = vector3(o.viewer, "--viewer");
+  if (!o.lookAt.empty()) target = vector3(o.lookAt, "--look-at");
+  if (!position && c.scene && c.scene->viewer.position) {
+    position = c.scene->viewer.position->cast<float>();
+    if (c.scene->viewer.lookAt) target = c.scene->viewer.lookAt->cast<float>();
+  }
+  if (!target) target = c.centre();
+  if (!position) {
+    Eigen::Vector3f p = c.centre();
+    if (c.planar)
+      p.z() += c.radius() + 1.5f;
+    else
+      p.y() -= c.radius() + 1.5f;
+    p[c.planar ? 1 : 2] = c.floor();
+    position = p;
+  }
+  return vr::Navigation::lookingAt(*position, *target, up);
+}
+
+int renderOneView(const Content& c, const RenderOptions& o) {
+  if (!render::hasSuffix(o.out, ".png"))
+    throw std::invalid_argument("--out " + o.out + ": expected a .png file name (or give --display and a folder)");
+  int width = 0, height = 0;
+  if (std::sscanf(o.size.c_str(), "%dx%d", &width, &height) != 2 || width < 8 || height < 8 || width > 16384 ||
+      height > 16384)
+    throw std::invalid_argument("--size " + o.size + ": expected WIDTHxHEIGHT, e.g. 1280x1024");
+  const Eigen::Vector3f centre = c.centre();
+  const float radius = c.radius();
   Eigen::Vector3f eye, target = o.target.empty() ? centre : vector3(o.target, "--target");
   if (!o.eye.empty()) {
     eye = vector3(o.eye, "--eye");
   } else {  // 30 degrees above, from the front-right
     const float d = 1.1f * radius / std::tan(0.5f * static_cast<float>(o.fov) * 3.14159265f / 180.0f);
-    eye = planar ? Eigen::Vector3f(centre + d * Eigen::Vector3f(0.35f, 0.5f, 0.79f).normalized())
-                 : Eigen::Vector3f(centre + d * Eigen::Vector3f(0.55f, -0.7f, 0.45f).normalized());
+    eye = c.planar ? Eigen::Vector3f(centre + d * Eigen::Vector3f(0.35f, 0.5f, 0.79f).normalized())
+                   : Eigen::Vector3f(centre + d * Eigen::Vector3f(0.55f, -0.7f, 0.45f).normalized());
   }
-
-  const auto started = std::chrono::steady_clock::now();
+  const auto started = Clock::now();
   auto context = render::EglContext::create();
-  render::Renderer renderer(*context, settings);
-  if (!water.empty()) renderer.setWater(water);
-  renderer.setSceneMeshes(statics);
-  if (snapshot && !o.particles.empty()) {
-    render::ParticleColouring c;
-    c.field = o.particles;
-    c.fluidOnly = !o.allParticles;
-    renderer.setParticles(*snapshot, c);
-  }
+  render::Renderer renderer(*context, settingsFor(c, o));
+  fillRenderer(renderer, c, o);
   render::View v;
-  v.view = render::lookAt(eye, target, up);
+  v.view = render::lookAt(eye, target, c.up());
   v.projection = render::projectionFromTangents(
-      render::symmetricTangents(static_cast<float>(o.fov) * 3.14159265f / 180.0f,
-                                static_cast<float>(width) / height),
+      render::symmetricTangents(static_cast<float>(o.fov) * 3.14159265f / 180.0f, static_cast<float>(width) / height),
       0.01f * radius, 100.0f * radius);
   v.viewport = {0, 0, width, height};
   const render::Image image = renderer.renderFrame({v}, {{width, height}}).front();
   render::writePng(image, o.out);
   if (!o.quiet) {
-    const double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
     std::fprintf(stderr, "%s: %dx%d, %zu water triangles%s in %.0f ms on %s\n", o.out.c_str(), width, height,
-                 water.triangleCount(), o.particles.empty() ? "" : (", particles by " + o.particles).c_str(),
-                 ms, context->description().c_str());
+                 c.water.triangleCount(), o.particles.empty() ? "" : (", particles by " + o.particles).c_str(),
+                 msSince(started), context->description().c_str());
     if (!o.particles.empty()) {
       const auto [lo, hi] = renderer.particleRange();
       std::fprintf(stderr, "colour legend: %s from %g to %g\n", o.particles.c_str(), lo, hi);
     }
   }
   return 0;
+}
+
+nlohmann::json poseJson(const vr::Pose& p) {
+  return {{"position", {p.position.x(), p.position.y(), p.position.z()}},
+          {"orientation_wxyz", {p.orientation.w(), p.orientation.x(), p.orientation.y(), p.orientation.z()}}};
+}
+
+int renderThroughDisplay(const Content& c, const RenderOptions& o) {
+  vr::Display display = vr::loadDisplay(o.display);
+  if (!o.stereo.empty()) vr::setStereoMode(display, *vr::parseStereoMode(o.stereo));
+  if (o.swapEyes) display.swapEyes = true;
+  if (o.eyeSeparation) display.eyeSeparation = static_cast<float>(*o.eyeSeparation);
+  for (auto& s : display.screens) {
+    s.width = std::max(8, static_cast<int>(std::lround(s.width * o.pixelScale)));
+    s.height = std::max(8, static_cast<int>(std::lround(s.height * o.pixelScale)));
+  }
+  vr::TrackingSetup tracking = vr::openTracking(o.tracking);
+  if (!o.record.empty())
+    tracking.source = std::make_unique<vr::RecordingSource>(std::move(tracking.source), o.record);
+  auto warn = [&](const std::string& text) { std::fprintf(stderr, "warning: %s\n", text.c_str()); };
+  vr::HeadGuard guard(tracking.holdSeconds, tracking.fallback, warn);
+  vr::Navigation navigation = startNavigation(c, o);
+
+  auto context = render::EglContext::create();
+  render::Renderer renderer(*context, settingsFor(c, o));
+  fillRenderer(renderer, c, o);
+  vr::OffscreenWriter writer(display, o.out);
+  if (!o.quiet)
+    std::fprintf(stderr, "%s: %zu screen(s), %s; tracking: %s; %s\n", display.name.c_str(), display.screens.size(),
+                 display.type == vr::DisplayType::Hmd ? "HMD" : display.type == vr::DisplayType::Desktop ? "desktop" : "CAVE",
+                 tracking.source->description().c_str(), context->description().c_str());
+
+  nlohmann::json frames = nlohmann::json::array();
+  double renderMs = 0.0;
+  std::size_t viewCount = 0, skippedCount = 0, files = 0;
+  const auto started = Clock::now();
+  for (int frame = 0; frame < o.frames; ++frame) {
+    const double t = frame / o.fps;
+    const vr::TrackingSample sample = tracking.source->poll(t);  // sampled just before the frame is drawn
+    const vr::Pose head = guard.head(sample, t);
+    if (sample.wand && frame > 0) navigation.fly(*sample.wand, head.position, 1.0 / o.fps, vr::NavigationSettings{});
+    const vr::DisplayViews views = vr::displayViews(display, head);
+    nlohmann::json skipped = nlohmann::json::array();
+    for (const auto& s : views.skipped) {
+      const std::string& wall = display.screens[static_cast<std::size_t>(s.screen)].name;
+      std::fprintf(stderr, "frame %d: wall \"%s\", %s eye: the eye is %.3f m %s the wall's plane; the wall is skipped\n",
+                   frame, wall.c_str(), vr::eyeName(s.eye), std::abs(s.distance), s.distance < 0 ? "behind" : "in front of");
+      skipped.push_back({{"wall", wall}, {"eye", vr::eyeName(s.eye)}, {"distance_m", s.distance}});
+    }
+    std::vector<render::View> rv;
+    std::vector<render::TargetSize> targets;
+    for (const auto& v : views.views) {
+      const vr::Screen& s = display.screens[static_cast<std::size_t>(v.screen)];
+      render::View r = vr::renderView(v.view, navigation.trackerFromWorld(), display.near, display.far);
+      r.viewport = {0, 0, s.width, s.height};
+      r.target = static_cast<int>(targets.size());
+      targets.push_back({s.width, s.height});
+      rv.push_back(r);
+    }
+    const auto drawStart = Clock::now();
+    const std::vector<render::Image> images = renderer.renderFrame(rv, targets);
+    const double ms = msSince(drawStart);
+    renderMs += ms;
+    viewCount += rv.size();
+    skippedCount += views.skipped.size();
+    files += writer.write(frame, views, images).size();
+    frames.push_back({{"frame", frame},
+                      {"time", t},
+                      {"head", poseJson(head)},
+                      {"head_state", guard.state() == vr::HeadGuard::State::Tracked ? "tracked"
+                                     : guard.state() == vr::HeadGuard::State::Held ? "held"
+                                                                                   : "fallback"},
+                      {"views", rv.size()},
+                      {"skipped", skipped},
+                      {"render_ms", ms}});
+    if (!o.quiet)
+      std::fprintf(stderr, "frame %d/%d: %zu views in %.0f ms\n", frame + 1, o.frames, rv.size(), ms);
+  }
+  const vr::TrackingStats stats = tracking.source->stats();
+  nlohmann::json summary = {
+      {"display", display.name},
+      {"display_file", o.display},
+      {"screens", display.screens.size()},
+      {"tracking", tracking.source->description()},
+      {"tracking_stats",
+       {{"received", stats.received}, {"used", stats.used}, {"garbage", stats.garbage}, {"truncated", stats.truncated},
+        {"oversized", stats.oversized}, {"absurd", stats.absurd}}},
+      {"frames", frames},
+      {"files", files},
+      {"render_ms_per_view", viewCount ? renderMs / static_cast<double>(viewCount) : 0.0},
+      {"skipped_views", skippedCount},
+      {"wall_seconds", msSince(started) / 1000.0},
+      {"gpu", context->description()}};
+  const std::string summaryPath = (std::filesystem::path(o.out) / "summary.json").string();
+  std::ofstream(summaryPath) << summary.dump(2) << '\n';
+  if (!o.quiet)
+    std::fprintf(stderr, "%s: %zu files, %.0f ms per view, %zu views skipped; summary in %s\n", o.out.c_str(), files,
+                 viewCount ? renderMs / static_cast<double>(viewCount) : 0.0, skippedCount, summaryPath.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int runRenderCommand(const RenderOptions& o) {
+  if (!o.display.empty()) {
+    if (render::hasSuffix(o.out, ".png"))
+      throw std::invalid_argument("--out " + o.out + ": with --display, --out is a folder");
+    if (o.frames < 1) throw std::invalid_argument("--frames must be at least 1");
+    // Load everything that can be wrong before the GPU starts.
+    vr::loadDisplay(o.display);
+    vr::openTracking(o.tracking == "dtrack" || o.tracking.rfind("dtrack:", 0) == 0 ? "fixed" : o.tracking);
+  }
+  const Content content = loadContent(o);
+  return o.display.empty() ? renderOneView(content, o) : renderThroughDisplay(content, o);
 }
 
 }  // namespace mpscave::app

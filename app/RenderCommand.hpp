@@ -1,5 +1,7 @@
 #pragma once
-// `mpscave render`: one frame from a mesh or a particle snapshot and a camera, written as PNG.
+// `mpscave render`: a mesh or a particle snapshot drawn off-screen, either from one camera into a PNG, or
+// through a display configuration (CAVE walls, HMD eyes) with a tracked or scripted head into a folder of
+// per-wall, per-eye images and unfolded CAVE pictures.
 
 #include <optional>
 #include <string>
@@ -23,6 +25,18 @@ struct RenderOptions {
   std::string size = "1280x1024";
   int samples = 4;
   bool quiet = false;
+
+  // Through a display (--display): --out is a folder.
+  std::string display;               ///< display file (.json or .pvx)
+  std::string tracking = "fixed";    ///< tracking specification (vr::openTracking)
+  std::string record;                ///< write the tracking samples to this log (replay reads it back)
+  int frames = 1;
+  double fps = 30.0;
+  std::vector<double> viewer, lookAt;  ///< the viewer's start; default: the scene's /viewer, else the content's
+  std::string stereo;                  ///< override every screen's stereo mode
+  bool swapEyes = false;
+  std::optional<double> eyeSeparation;  ///< m
+  double pixelScale = 1.0;              ///< scale every screen's pixel size (quick checks)
 };
 
 /// Returns the exit code; throws InputError / std::invalid_argument on bad input, GraphicsUnavailable

@@ -9,10 +9,13 @@
 #include "RenderCommand.hpp"
 #include "SimulateCommand.hpp"
 #include "SurfaceCommand.hpp"
+#include "VrCommands.hpp"
 #include "mpscave/render/EglContext.hpp"
 #include "mpscave/render/Surface.hpp"
 #include "mpscave/sim/Errors.hpp"
 #include "mpscave/sim/Scene.hpp"
+#include "mpscave/vr/Display.hpp"
+#include "mpscave/vr/Errors.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"mpscave: stand inside water scenes simulated live with MPS"};
@@ -48,7 +51,8 @@ int main(int argc, char** argv) {
   surf->add_flag("--quiet", surface.quiet, "No summary line");
 
   mpscave::app::RenderOptions render;
-  CLI::App* ren = app.add_subcommand("render", "Render one frame of a mesh or a snapshot off-screen to PNG");
+  CLI::App* ren = app.add_subcommand(
+      "render", "Render a mesh or a snapshot off-screen: one camera to a PNG, or through a display (--display) to a folder");
   ren->add_option("--mesh", render.mesh, "Water mesh (.ply, .obj, ...)");
   ren->add_option("--snapshot", render.snapshot, "Particle file (.vtu): its water surface, or --particles");
   ren->add_option("--particles", render.particles,
@@ -61,7 +65,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"y", "z"}));
   ren->add_option("--static-scale", render.staticScale, "Static mesh units in metres (0.001 for mm)")
       ->check(CLI::PositiveNumber);
-  ren->add_option("--out", render.out, "Image file (.png)")->required();
+  ren->add_option("--out", render.out, "Image file (.png); with --display, a folder")->required();
   ren->add_option("--up", render.up,
                   "World up axis: y (2D slabs) or z; default from the snapshot, z for meshes")
       ->check(CLI::IsMember({"y", "z"}));
@@ -72,6 +76,37 @@ int main(int argc, char** argv) {
   ren->add_option("--size", render.size, "WIDTHxHEIGHT (default 1280x1024)");
   ren->add_option("--samples", render.samples, "MSAA samples (1-4 on llvmpipe)")->check(CLI::Range(1, 16));
   ren->add_flag("--quiet", render.quiet, "No summary line");
+  ren->add_option("--display", render.display,
+                  "Display file (assets/displays/*.json or a ParaView .pvx): per-wall, per-eye images and the "
+                  "unfolded CAVE");
+  ren->add_option("--tracking", render.tracking,
+                  "Head tracking: fixed, fixed:X,Y,Z[,YAW], dtrack[:PORT], replay:LOG.csv, or a path/tracking "
+                  "file (.json, .csv)");
+  ren->add_option("--record", render.record, "Record the tracking samples to this log (replay:LOG plays it)");
+  ren->add_option("--frames", render.frames, "Frames to render through the display")->check(CLI::Range(1, 100000));
+  ren->add_option("--fps", render.fps, "Frame rate for the tracking clock")->check(CLI::Range(1.0, 1000.0));
+  ren->add_option("--viewer", render.viewer, "Where the viewer stands (tracker origin) x,y,z (m)")->delimiter(',');
+  ren->add_option("--look-at", render.lookAt, "A point the viewer faces x,y,z (m)")->delimiter(',');
+  ren->add_option("--stereo", render.stereo, "Override every screen's stereo mode")
+      ->check(CLI::IsMember(mpscave::vr::stereoModeWords()));
+  ren->add_flag("--swap-eyes", render.swapEyes, "Swap the left and right eye images");
+  ren->add_option("--eye-separation", render.eyeSeparation, "Eye separation, m")->check(CLI::Range(0.0, 0.5));
+  ren->add_option("--pixel-scale", render.pixelScale, "Scale every screen's pixel size (e.g. 0.25 for quick checks)")
+      ->check(CLI::Range(0.001, 4.0));
+
+  mpscave::app::DisplayOptions displayOptions;
+  CLI::App* disp = app.add_subcommand("display", "Check a display file and print its screens and view frusta");
+  disp->add_option("file", displayOptions.file, "Display file (.json or .pvx)")->required();
+  disp->add_option("--head", displayOptions.head, "Head position x,y,z in tracker space (m)")->delimiter(',');
+
+  mpscave::app::TrackingOptions trackingOptions;
+  CLI::App* track = app.add_subcommand("tracking", "Watch a tracking source live and optionally record it");
+  track->add_option("source", trackingOptions.spec, "fixed, dtrack[:PORT], replay:LOG.csv, or a .json/.csv file")
+      ->required();
+  track->add_option("--seconds", trackingOptions.seconds, "How long to watch")->check(CLI::Range(0.0, 86400.0));
+  track->add_option("--rate", trackingOptions.rate, "Polls per second")->check(CLI::Range(1.0, 1000.0));
+  track->add_option("--record", trackingOptions.record, "Write the samples to this log");
+  track->add_flag("--quiet", trackingOptions.quiet, "No pose lines");
 
   CLI::App* params = app.add_subcommand("scene-params", "Print the scene file parameter table (Markdown)");
 
@@ -84,11 +119,16 @@ int main(int argc, char** argv) {
     if (*sim) return mpscave::app::runSimulateCommand(simulate);
     if (*surf) return mpscave::app::runSurfaceCommand(surface);
     if (*ren) return mpscave::app::runRenderCommand(render);
+    if (*disp) return mpscave::app::runDisplayCommand(displayOptions);
+    if (*track) return mpscave::app::runTrackingCommand(trackingOptions);
     if (*params) {
       std::fputs(mpscave::sim::sceneParameterTable().c_str(), stdout);
       return 0;
     }
   } catch (const mpscave::sim::InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const mpscave::vr::ConfigError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   } catch (const mpscave::render::SurfaceInputError& e) {

@@ -74,6 +74,8 @@ const std::vector<Section>& schema() {
            {"domain", Kind::Object, "", "null", "Section: simulation domain (see /domain)."},
            {"water_surface", Kind::Object, "", "{}",
             "Section: how the water surface is built from the particles for display (see /water_surface)."},
+           {"viewer", Kind::Object, "", "{}",
+            "Section: where the viewer (the CAVE's floor centre, the HMD's stage) starts (see /viewer)."},
        }},
       {"/time",
        "Time stepping.",
@@ -168,6 +170,15 @@ const std::vector<Section>& schema() {
        {
            {"beta", Kind::Number, "", "0.97", "Number-density threshold.", 0.5, 1},
            {"centroid_offset", Kind::Number, "l0", "0.2", "Neighbour-centroid offset threshold.", 0, 2},
+       }},
+      {"/viewer",
+       "The viewer's start for CAVE and HMD views (vr layer; the simulation ignores it): tracker space's "
+       "origin, the floor under the CAVE's centre, is placed at `position`, its front wall facing `look_at` "
+       "(only the horizontal direction counts). Always 3 numbers, also in 2D scenes (the slab's thickness "
+       "is along z). null = chosen from the scene's bounds.",
+       {
+           {"position", Kind::Vector, "m", "null", "Where the viewer stands (tracker origin).", -kInf, kInf},
+           {"look_at", Kind::Vector, "m", "null", "A point the viewer faces.", -kInf, kInf},
        }},
       {"/water_surface",
        "Surface reconstruction for display and mesh output (render layer; the simulation ignores it). "
@@ -547,6 +558,14 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
     if (w.rasteriser == "openvdb" && dim == 2)
       throw InputError(file, "/water_surface/rasteriser",
                        "the openvdb rasteriser reads 3D scenes; 2D uses blocks");
+  }
+  {
+    // Viewer positions are 3D in every scene (a 2D slab is seen in 3D).
+    const SectionReader r(root.value("viewer", emptyObject()), "/viewer", section("/viewer"), file, 3);
+    s.viewer.position = r.vector("position");
+    s.viewer.lookAt = r.vector("look_at");
+    if (s.viewer.lookAt && !s.viewer.position)
+      throw InputError(file, "/viewer/look_at", "give /viewer/position too");
   }
   if (top.has("tank")) {
     const SectionReader r(top.raw("tank"), "/tank", section("/tank"), file, dim);

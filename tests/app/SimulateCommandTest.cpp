@@ -188,3 +188,67 @@ TEST_F(SimulateCommand, RenderWritesPngsAndReportsMissingGraphics) {
   EXPECT_NE(r.output.find("no usable EGL"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "none.png"));
 }
+
+// `mpscave render --display`: a snapshot through a CAVE with a scripted head writes every wall's eye
+// images, the unfolded CAVE and a summary; a head outside a wall skips that wall with a message; bad
+// display files exit 2 naming the file and the wall. `mpscave display` prints the frusta; `mpscave
+// tracking` records a source that replay plays back.
+TEST_F(SimulateCommand, RenderThroughADisplayWithTracking) {
+  const std::string scene = writeScene(kTiny);
+  ASSERT_EQ(run("simulate " + scene + " --out " + (dir_ / "out").string() + " --quiet").code, 0);
+  const std::string vtu = (dir_ / "out" / "particles_00002.vtu").string();
+  const std::string displays = std::string(MPSCAVE_ASSETS) + "/displays/";
+  const std::string path = std::string(MPSCAVE_ASSETS) + "/tracking/look_around.json";
+  Result r = run("render --snapshot " + vtu + " --display " + displays + "cave4.json --tracking " + path +
+                 " --frames 2 --pixel-scale 0.06 --record " + (dir_ / "head.csv").string() + " --out " +
+                 (dir_ / "cave").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* name : {"front_left_00000.png", "front_right_00001.png", "floor_left_00001.png",
+                           "unfolded_left_00000.png", "unfolded_right_00001.png", "summary.json"})
+    EXPECT_TRUE(fs::exists(dir_ / "cave" / name)) << name;
+  std::stringstream summary;
+  summary << std::ifstream(dir_ / "cave" / "summary.json").rdbuf();
+  EXPECT_NE(summary.str().find("\"render_ms_per_view\""), std::string::npos);
+  // The recorded head path replays to the same images.
+  r = run("render --snapshot " + vtu + " --display " + displays + "cave4.json --tracking replay:" +
+          (dir_ / "head.csv").string() + " --frames 2 --pixel-scale 0.06 --out " + (dir_ / "replay").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto bytes = [](const fs::path& p) {
+    std::stringstream s;
+    s << std::ifstream(p, std::ios::binary).rdbuf();
+    return s.str();
+  };
+  EXPECT_TRUE(bytes(dir_ / "cave" / "front_left_00001.png") == bytes(dir_ / "replay" / "front_left_00001.png"))
+      << "the replayed head gives other images";
+
+  // A head 5 cm behind the left wall: that wall is skipped (written black), the others drawn.
+  r = run("render --snapshot " + vtu + " --display " + displays + "cave4.pvx --tracking fixed:-1.55,1.6,0" +
+          " --pixel-scale 0.06 --stereo anaglyph --out " + (dir_ / "behind").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("wall \"left\", left eye: the eye is 0.082 m behind the wall's plane; the wall is skipped"),
+            std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir_ / "behind" / "front_anaglyph_00000.png"));
+
+  // Bad display file: exit 2, the file and the wall named, nothing drawn.
+  std::ofstream(dir_ / "bad.json") << R"({"version": 1, "type": "cave", "walls": [{"name": "front",
+      "lower_left": [0, 0, 0], "lower_right": [1, 0, 0], "upper_left": [0.5, 1, 0], "pixels": [64, 64]}]})";
+  r = run("render --snapshot " + vtu + " --display " + (dir_ / "bad.json").string() + " --out " + (dir_ / "bad").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("bad.json: wall \"front\" (/walls/0): corners do not form a rectangle"), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "bad"));
+  r = run("render --snapshot " + vtu + " --display " + displays + "cave4.json --tracking fixed:1,2 --out " +
+          (dir_ / "bad").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+
+  r = run("display " + displays + "cave_lab.json --head 0.2,1.6,0.1");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("floor"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("1920x1440"), std::string::npos) << r.output;
+
+  r = run("tracking " + path + " --seconds 0.3 --rate 50 --record " + (dir_ / "live.csv").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("head tracked"), std::string::npos) << r.output;
+  r = run("tracking replay:" + (dir_ / "live.csv").string() + " --seconds 0.2 --quiet");
+  ASSERT_EQ(r.code, 0) << r.output;
+}

@@ -99,8 +99,8 @@ std::vector<Keyframe> keyframesFromCsv(const std::string& path) {
 }
 
 std::string formatPose(const Pose& p) {
-  std::ostringstream s;
-  s << std::setprecision(7) << p.position.x() << ',' << p.position.y() << ',' << p.position.z() << ','
+  std::ostringstream s;  // 9 digits: floats read back exactly, so a replay draws the same pixels
+  s << std::setprecision(9) << p.position.x() << ',' << p.position.y() << ',' << p.position.z() << ','
     << p.orientation.w() << ',' << p.orientation.x() << ',' << p.orientation.y() << ',' << p.orientation.z();
   return s.str();
 }
@@ -272,7 +272,7 @@ RecordingSource::~RecordingSource() { log_.flush(); }
 
 TrackingSample RecordingSource::poll(double now) {
   const TrackingSample s = source_->poll(now);
-  log_ << std::setprecision(10) << now << ',';
+  log_ << std::setprecision(17) << now << ',';
   if (s.head)
     log_ << s.headTime << ',' << formatPose(*s.head);
   else

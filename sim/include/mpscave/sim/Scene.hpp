@@ -54,6 +54,12 @@ struct WaterSurface {
   double slabThickness = 0.1;  ///< m
 };
 
+/// The viewer's start (tracker origin and facing) for CAVE and HMD views; read by app/ and vr/.
+struct Viewer {
+  std::optional<Eigen::Vector3d> position;  ///< m
+  std::optional<Eigen::Vector3d> lookAt;    ///< m
+};
+
 struct Scene {
   std::string file;  ///< where it was loaded from (for messages)
   int version = 1;
@@ -100,6 +106,7 @@ struct Scene {
   Box domain;  ///< particles leaving it stop the run (default: around the tank and obstacles)
 
   WaterSurface waterSurface;
+  Viewer viewer;
 };
 
 /// Reads and validates a scene file. Throws InputError naming the file, the JSON pointer and what was
