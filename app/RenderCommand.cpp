@@ -7,7 +7,9 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <limits>
 #include <stdexcept>
+#include <tuple>
 
 #include "SurfaceCommand.hpp"
 #include "mpscave/render/Camera.hpp"
@@ -15,6 +17,7 @@
 #include "mpscave/render/MeshImport.hpp"
 #include "mpscave/render/Renderer.hpp"
 #include "mpscave/render/Surface.hpp"
+#include "mpscave/render/Window.hpp"
 #include "mpscave/sim/ParticleOutput.hpp"
 #include "mpscave/vr/Display.hpp"
 #include "mpscave/vr/Navigation.hpp"
@@ -174,6 +177,28 @@ nlohmann::json poseJson(const vr::Pose& p) {
           {"orientation_wxyz", {p.orientation.w(), p.orientation.x(), p.orientation.y(), p.orientation.z()}}};
 }
 
+/// One window per screen, at the screen's place, sized for what its stereo mode shows.
+std::vector<std::unique_ptr<render::Window>> openWindows(const vr::Display& display) {
+  std::vector<std::unique_ptr<render::Window>> windows;
+  for (const auto& s : display.screens) {
+    render::WindowOptions w;
+    w.title = "mpscave: " + display.name + " " + s.name;
+    w.width = s.width * (s.stereo == vr::StereoMode::Separate || s.stereo == vr::StereoMode::SideBySide ? 2 : 1);
+    w.height = s.height * (s.stereo == vr::StereoMode::TopBottom ? 2 : 1);
+    if (display.windowSize) std::tie(w.width, w.height) = *display.windowSize;
+    if (s.window) {
+      w.positioned = true;
+      w.x = s.window->x;
+      w.y = s.window->y;
+      w.monitor = s.window->screen;
+      w.fullscreen = s.window->fullscreen;
+    }
+    w.quadBuffer = s.stereo == vr::StereoMode::FrameSequential;
+    windows.push_back(render::Window::open(w));
+  }
+  return windows;
+}
+
 int renderThroughDisplay(const Content& c, const RenderOptions& o) {
   vr::Display display = vr::loadDisplay(o.display);
   if (!o.stereo.empty()) vr::setStereoMode(display, *vr::parseStereoMode(o.stereo));
@@ -193,21 +218,42 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o) {
   auto context = render::EglContext::create();
   render::Renderer renderer(*context, settingsFor(c, o));
   fillRenderer(renderer, c, o);
-  vr::OffscreenWriter writer(display, o.out);
-  if (!o.quiet)
+  std::optional<vr::OffscreenWriter> writer;
+  if (!o.out.empty()) writer.emplace(display, o.out);
+  std::vector<std::unique_ptr<render::Window>> windows;
+  if (o.window) windows = openWindows(display);
+  if (!o.quiet) {
     std::fprintf(stderr, "%s: %zu screen(s), %s; tracking: %s; %s\n", display.name.c_str(), display.screens.size(),
                  display.type == vr::DisplayType::Hmd ? "HMD" : display.type == vr::DisplayType::Desktop ? "desktop" : "CAVE",
                  tracking.source->description().c_str(), context->description().c_str());
+    for (std::size_t i = 0; i < windows.size(); ++i)
+      std::fprintf(stderr, "window \"%s\": %dx%d, %s\n", display.screens[i].name.c_str(), windows[i]->size().first,
+                   windows[i]->size().second, windows[i]->quadBuffered() ? "quad-buffered stereo" : "no quad-buffer");
+    if (o.window) std::fprintf(stderr, "keys: W/S/A/D move, Q/E turn, arrow keys move the head, Escape quits\n");
+  }
 
   nlohmann::json frames = nlohmann::json::array();
   double renderMs = 0.0;
   std::size_t viewCount = 0, skippedCount = 0, files = 0;
   const auto started = Clock::now();
-  for (int frame = 0; frame < o.frames; ++frame) {
-    const double t = frame / o.fps;
+  Eigen::Vector3f headOffset = Eigen::Vector3f::Zero();  // the simulated head's keyboard offset
+  double previous = 0.0;
+  const int frameLimit = o.frames > 0 ? o.frames : std::numeric_limits<int>::max();
+  for (int frame = 0; frame < frameLimit; ++frame) {
+    // Windows run on the wall clock; off-screen frames on the frame clock (same command, same images).
+    const double t = o.window ? msSince(started) / 1000.0 : frame / o.fps;
+    const double dt = frame > 0 ? t - previous : 0.0;
+    previous = t;
+    if (!windows.empty()) {
+      const render::WindowKeys keys = windows.front()->poll();
+      if (keys.close) break;
+      navigation.move(keys.forward, keys.right, keys.turn, dt, vr::NavigationSettings{});
+      headOffset += Eigen::Vector3f(keys.headRight, 0.0f, -keys.headForward) * static_cast<float>(dt);
+    }
     const vr::TrackingSample sample = tracking.source->poll(t);  // sampled just before the frame is drawn
-    const vr::Pose head = guard.head(sample, t);
-    if (sample.wand && frame > 0) navigation.fly(*sample.wand, head.position, 1.0 / o.fps, vr::NavigationSettings{});
+    vr::Pose head = guard.head(sample, t);
+    head.position += headOffset;
+    if (sample.wand && frame > 0) navigation.fly(*sample.wand, head.position, dt, vr::NavigationSettings{});
     const vr::DisplayViews views = vr::displayViews(display, head);
     nlohmann::json skipped = nlohmann::json::array();
     for (const auto& s : views.skipped) {
@@ -232,7 +278,18 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o) {
     renderMs += ms;
     viewCount += rv.size();
     skippedCount += views.skipped.size();
-    files += writer.write(frame, views, images).size();
+    if (writer) files += writer->write(frame, views, images).size();
+    for (std::size_t i = 0; i < windows.size(); ++i) {
+      const vr::Screen& s = display.screens[i];
+      const render::Image* eye[3] = {nullptr, nullptr, nullptr};  // left, right, centre
+      for (std::size_t k = 0; k < views.views.size(); ++k)
+        if (views.views[k].screen == static_cast<int>(i)) eye[static_cast<int>(views.views[k].eye)] = &images[k];
+      if (!eye[0] && !eye[1] && !eye[2]) continue;  // skipped this frame: the window keeps its last image
+      if (s.stereo == vr::StereoMode::FrameSequential && windows[i]->quadBuffered() && eye[0] && eye[1])
+        windows[i]->showStereo(*eye[0], *eye[1]);
+      else if ((s.stereo == vr::StereoMode::Mono && eye[2]) || (eye[0] && eye[1]))
+        windows[i]->show(vr::windowImage(s.stereo, eye[0], eye[1], eye[2], frame));
+    }
     frames.push_back({{"frame", frame},
                       {"time", t},
                       {"head", poseJson(head)},
@@ -242,39 +299,46 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o) {
                       {"views", rv.size()},
                       {"skipped", skipped},
                       {"render_ms", ms}});
-    if (!o.quiet)
-      std::fprintf(stderr, "frame %d/%d: %zu views in %.0f ms\n", frame + 1, o.frames, rv.size(), ms);
+    if (!o.quiet && (!o.window || frame % 60 == 0))
+      std::fprintf(stderr, "frame %d%s: %zu views in %.0f ms\n", frame + 1,
+                   o.frames > 0 ? ("/" + std::to_string(o.frames)).c_str() : "", rv.size(), ms);
   }
   const vr::TrackingStats stats = tracking.source->stats();
-  nlohmann::json summary = {
-      {"display", display.name},
-      {"display_file", o.display},
-      {"screens", display.screens.size()},
-      {"tracking", tracking.source->description()},
-      {"tracking_stats",
-       {{"received", stats.received}, {"used", stats.used}, {"garbage", stats.garbage}, {"truncated", stats.truncated},
-        {"oversized", stats.oversized}, {"absurd", stats.absurd}}},
-      {"frames", frames},
-      {"files", files},
-      {"render_ms_per_view", viewCount ? renderMs / static_cast<double>(viewCount) : 0.0},
-      {"skipped_views", skippedCount},
-      {"wall_seconds", msSince(started) / 1000.0},
-      {"gpu", context->description()}};
-  const std::string summaryPath = (std::filesystem::path(o.out) / "summary.json").string();
-  std::ofstream(summaryPath) << summary.dump(2) << '\n';
-  if (!o.quiet)
-    std::fprintf(stderr, "%s: %zu files, %.0f ms per view, %zu views skipped; summary in %s\n", o.out.c_str(), files,
-                 viewCount ? renderMs / static_cast<double>(viewCount) : 0.0, skippedCount, summaryPath.c_str());
+  const double perView = viewCount ? renderMs / static_cast<double>(viewCount) : 0.0;
+  if (!o.out.empty()) {
+    nlohmann::json summary = {
+        {"display", display.name},
+        {"display_file", o.display},
+        {"screens", display.screens.size()},
+        {"tracking", tracking.source->description()},
+        {"tracking_stats",
+         {{"received", stats.received}, {"used", stats.used}, {"garbage", stats.garbage}, {"truncated", stats.truncated},
+          {"oversized", stats.oversized}, {"absurd", stats.absurd}}},
+        {"frames", frames},
+        {"files", files},
+        {"render_ms_per_view", perView},
+        {"skipped_views", skippedCount},
+        {"wall_seconds", msSince(started) / 1000.0},
+        {"gpu", context->description()}};
+    const std::string summaryPath = (std::filesystem::path(o.out) / "summary.json").string();
+    std::ofstream(summaryPath) << summary.dump(2) << '\n';
+    if (!o.quiet)
+      std::fprintf(stderr, "%s: %zu files, %.0f ms per view, %zu views skipped; summary in %s\n", o.out.c_str(), files,
+                   perView, skippedCount, summaryPath.c_str());
+  } else if (!o.quiet) {
+    std::fprintf(stderr, "%zu frames, %.0f ms per view, %zu views skipped\n", frames.size(), perView, skippedCount);
+  }
   return 0;
 }
 
 }  // namespace
 
 int runRenderCommand(const RenderOptions& o) {
+  if (o.window && o.display.empty()) throw std::invalid_argument("--window shows a display: give --display too");
+  if (o.out.empty() && !o.window) throw std::invalid_argument("--out is required (a .png, or a folder with --display)");
   if (!o.display.empty()) {
     if (render::hasSuffix(o.out, ".png"))
       throw std::invalid_argument("--out " + o.out + ": with --display, --out is a folder");
-    if (o.frames < 1) throw std::invalid_argument("--frames must be at least 1");
     // Load everything that can be wrong before the GPU starts.
     vr::loadDisplay(o.display);
     vr::openTracking(o.tracking == "dtrack" || o.tracking.rfind("dtrack:", 0) == 0 ? "fixed" : o.tracking);

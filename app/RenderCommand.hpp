@@ -19,7 +19,7 @@ struct RenderOptions {
   std::string staticUp = "y";
   double staticScale = 1.0;
   std::string up;                   ///< "y" or "z"; default: y for 2D snapshots, z otherwise
-  std::string out;                  ///< .png
+  std::string out;                  ///< .png; with --display a folder (optional with --window)
   std::vector<double> eye, target;  ///< m; default: from the content's bounds
   double fov = 50.0;                ///< degrees, vertical
   std::string size = "1280x1024";
@@ -37,6 +37,7 @@ struct RenderOptions {
   bool swapEyes = false;
   std::optional<double> eyeSeparation;  ///< m
   double pixelScale = 1.0;              ///< scale every screen's pixel size (quick checks)
+  bool window = false;                  ///< show each screen in a desktop window (X display); --out optional
 };
 
 /// Returns the exit code; throws InputError / std::invalid_argument on bad input, GraphicsUnavailable

@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"y", "z"}));
   ren->add_option("--static-scale", render.staticScale, "Static mesh units in metres (0.001 for mm)")
       ->check(CLI::PositiveNumber);
-  ren->add_option("--out", render.out, "Image file (.png); with --display, a folder")->required();
+  ren->add_option("--out", render.out, "Image file (.png); with --display, a folder (optional with --window)");
   ren->add_option("--up", render.up,
                   "World up axis: y (2D slabs) or z; default from the snapshot, z for meshes")
       ->check(CLI::IsMember({"y", "z"}));
@@ -83,7 +83,12 @@ int main(int argc, char** argv) {
                   "Head tracking: fixed, fixed:X,Y,Z[,YAW], dtrack[:PORT], replay:LOG.csv, or a path/tracking "
                   "file (.json, .csv)");
   ren->add_option("--record", render.record, "Record the tracking samples to this log (replay:LOG plays it)");
-  ren->add_option("--frames", render.frames, "Frames to render through the display")->check(CLI::Range(1, 100000));
+  ren->add_option("--frames", render.frames,
+                  "Frames to render through the display (default 1; with --window: until closed)")
+      ->check(CLI::Range(1, 10000000));
+  ren->add_flag("--window", render.window,
+                "Show each screen in a desktop window (needs an X display; Xvfb works): WASD move, Q/E turn, "
+                "arrow keys move the head");
   ren->add_option("--fps", render.fps, "Frame rate for the tracking clock")->check(CLI::Range(1.0, 1000.0));
   ren->add_option("--viewer", render.viewer, "Where the viewer stands (tracker origin) x,y,z (m)")->delimiter(',');
   ren->add_option("--look-at", render.lookAt, "A point the viewer faces x,y,z (m)")->delimiter(',');
@@ -118,7 +123,10 @@ int main(int argc, char** argv) {
   try {
     if (*sim) return mpscave::app::runSimulateCommand(simulate);
     if (*surf) return mpscave::app::runSurfaceCommand(surface);
-    if (*ren) return mpscave::app::runRenderCommand(render);
+    if (*ren) {
+      if (render.window && ren->count("--frames") == 0) render.frames = 0;  // until the window is closed
+      return mpscave::app::runRenderCommand(render);
+    }
     if (*disp) return mpscave::app::runDisplayCommand(displayOptions);
     if (*track) return mpscave::app::runTrackingCommand(trackingOptions);
     if (*params) {

@@ -6,6 +6,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 find_package(PNG REQUIRED)
 find_package(assimp REQUIRED)
+find_package(glfw3 3.3 REQUIRED)
 
 add_library(mpscave_render STATIC
   surface/BlockRasteriser.cpp
@@ -16,11 +17,12 @@ add_library(mpscave_render STATIC
   src/Image.cpp          # libpng
   src/EglContext.cpp     # EGL (through epoxy)
   src/Renderer.cpp       # GL (through epoxy)
-  src/MeshImport.cpp)    # assimp
+  src/MeshImport.cpp     # assimp
+  src/Window.cpp)        # GLFW (desktop windows)
 target_include_directories(mpscave_render PUBLIC include PRIVATE surface)
 target_link_libraries(mpscave_render
   PUBLIC mpscave_sim Eigen3::Eigen
-  PRIVATE mpscave_warnings TBB::tbb OpenVDB::openvdb PkgConfig::EPOXY PNG::PNG assimp::assimp)
+  PRIVATE mpscave_warnings TBB::tbb OpenVDB::openvdb PkgConfig::EPOXY PNG::PNG assimp::assimp glfw)
 # Shaders are read at run time; the source tree's folder is the default (MPSCAVE_SHADERS overrides).
 set_source_files_properties(src/Renderer.cpp PROPERTIES
   COMPILE_DEFINITIONS MPSCAVE_SHADER_DIR="${PROJECT_SOURCE_DIR}/shaders")

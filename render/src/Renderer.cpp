@@ -522,7 +522,14 @@ Renderer::Renderer(EglContext& context, RenderSettings settings, std::string sha
   gl::check("creating the renderer");
 }
 
-Renderer::~Renderer() = default;
+Renderer::~Renderer() {
+  // The GL objects die with the context current, whatever was made current since (a window's context).
+  try {
+    impl_->context->makeCurrent();
+  } catch (const GraphicsUnavailable&) {
+    // The context itself is gone: its objects went with it.
+  }
+}
 
 std::string Renderer::defaultShaderDirectory() {
   if (const char* env = std::getenv("MPSCAVE_SHADERS"); env && *env) return env;

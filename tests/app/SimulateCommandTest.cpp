@@ -241,6 +241,15 @@ TEST_F(SimulateCommand, RenderThroughADisplayWithTracking) {
           (dir_ / "bad").string());
   EXPECT_EQ(r.code, 2) << r.output;
 
+  // Desktop window (Xvfb): the anaglyph window shows the frames; without an X display, exit 3.
+  r = run("render --snapshot " + vtu + " --display " + displays + "desktop.json --window --frames 3 --pixel-scale 0.1",
+          "xvfb-run -a -s '-screen 0 1280x1024x24'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("window \"front\": 1024x1024"), std::string::npos) << r.output;
+  r = run("render --snapshot " + vtu + " --display " + displays + "desktop.json --window --frames 1", "env -u DISPLAY");
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("DISPLAY is unset"), std::string::npos) << r.output;
+
   r = run("display " + displays + "cave_lab.json --head 0.2,1.6,0.1");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("floor"), std::string::npos) << r.output;

@@ -55,6 +55,25 @@ render::Image anaglyph(const render::Image& left, const render::Image& right) {
   return out;
 }
 
+render::Image windowImage(StereoMode mode, const render::Image* left, const render::Image* right,
+                          const render::Image* centre, int frame) {
+  if (mode == StereoMode::Mono) {
+    if (!centre) throw std::invalid_argument("windowImage: mono needs the centre eye");
+    return *centre;
+  }
+  if (!left || !right) throw std::invalid_argument("windowImage: stereo needs both eyes");
+  switch (mode) {
+    case StereoMode::TopBottom:
+      return topBottom(*left, *right);
+    case StereoMode::Anaglyph:
+      return anaglyph(*left, *right);
+    case StereoMode::FrameSequential:
+      return frame % 2 == 0 ? *left : *right;
+    default:
+      return sideBySide(*left, *right);
+  }
+}
+
 UnfoldedLayout unfoldWalls(const Display& d) {
   UnfoldedLayout layout;
   struct Placed {

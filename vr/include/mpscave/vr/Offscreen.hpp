@@ -17,6 +17,12 @@ render::Image topBottom(const render::Image& top, const render::Image& bottom);
 /// Red from the left eye's luminance, green and blue from the right eye (half-colour anaglyph).
 render::Image anaglyph(const render::Image& left, const render::Image& right);
 
+/// What a window shows of a screen's eye images: mono the centre eye; separate and side-by-side the eyes
+/// side by side (a window spanning two projector outputs); top-bottom and anaglyph packed; frame-sequential
+/// without quad-buffer the left eye on even frames and the right on odd ones.
+render::Image windowImage(StereoMode mode, const render::Image* left, const render::Image* right,
+                          const render::Image* centre, int frame);
+
 /// The walls laid flat: each wall's corners in the layout plane (metres, y up), walls that share an edge
 /// with a placed wall folded out about that edge (so a cube CAVE becomes a cross around its first wall);
 /// walls with no shared edge are put in a row below.

@@ -1,0 +1,60 @@
+#pragma once
+// A desktop window (GLFW; needs an X display, e.g. Xvfb) that shows the images the renderer made: scaled
+// to fit with their aspect kept, or into the left and right back buffers of a quad-buffered window. The
+// only place GLFW is used. The window has its own GL context, released after every call, so the
+// renderer's EGL context can be made current in between.
+
+#include <memory>
+#include <string>
+
+#include "mpscave/render/Image.hpp"
+
+namespace mpscave::render {
+
+struct WindowOptions {
+  std::string title = "mpscave";
+  int width = 1280, height = 720;
+  bool positioned = false;  ///< place the window at x, y (screen pixels) instead of where the system likes
+  int x = 0, y = 0;
+  int monitor = 0;          ///< fullscreen: which monitor
+  bool fullscreen = false;
+  bool quadBuffer = false;  ///< ask for a stereo (quad-buffered) framebuffer; falls back to a normal one
+};
+
+/// Keys the viewer uses: WASD move, Q/E turn, arrow keys move the simulated head, Escape closes.
+struct WindowKeys {
+  float forward = 0, right = 0, turn = 0;  ///< -1..1 (turn: left positive)
+  float headRight = 0, headForward = 0;    ///< -1..1
+  bool close = false;
+};
+
+class Window {
+ public:
+  /// Throws GraphicsUnavailable when there is no X display or no window can be made.
+  static std::unique_ptr<Window> open(const WindowOptions& options);
+  ~Window();
+  Window(const Window&) = delete;
+  Window& operator=(const Window&) = delete;
+
+  bool quadBuffered() const { return quadBuffered_; }
+  bool closeRequested() const;
+  /// The drawable size in pixels.
+  std::pair<int, int> size() const;
+
+  /// Shows one image, scaled to fit (letterboxed). With `capture`, what the window shows is read back.
+  void show(const Image& image, Image* capture = nullptr);
+  /// Quad-buffered windows only: the eyes into GL_BACK_LEFT and GL_BACK_RIGHT, swapped together.
+  void showStereo(const Image& left, const Image& right);
+  /// Handles window events and reads the keys.
+  WindowKeys poll();
+
+  struct Impl;
+
+ private:
+  explicit Window(std::unique_ptr<Impl> impl, bool quadBuffered);
+  void draw(const Image& image, unsigned buffer);
+  std::unique_ptr<Impl> impl_;
+  bool quadBuffered_ = false;
+};
+
+}  // namespace mpscave::render
