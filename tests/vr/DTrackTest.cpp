@@ -76,6 +76,26 @@ TEST(DTrack, SamplePacketsParseToTheExpectedPosesAndButtons) {
   EXPECT_EQ(source.stats().dropped(), 0u);
 }
 
+TEST(DTrack, ASilentTrackerIsHeldThenFallsBackToTheDefaultHead) {
+  DTrackSettings settings;
+  settings.port = 0;
+  DTrackSource source(settings);
+  std::vector<std::string> warnings;
+  HeadGuard guard(0.5, defaultHeadPose(), [&](const std::string& w) { warnings.push_back(w); });
+  source.receive(samplePackets()[0], 10.0);
+  const Eigen::Vector3f tracked(0.120512f, 1.6053f, 0.25f);
+  EXPECT_TRUE(guard.head(source.poll(10.0), 10.0).position.isApprox(tracked, 1e-5f));
+  EXPECT_TRUE(guard.head(source.poll(10.45), 10.45).position.isApprox(tracked, 1e-5f));  // held
+  EXPECT_EQ(guard.state(), HeadGuard::State::Held);
+  source.receive("fr 9\r\n6d 1 [0 1.0][nan 0 0 0 0 0][1 0 0 0 1 0 0 0 1]\r\n", 10.5);  // dropped: still silent
+  EXPECT_TRUE(guard.head(source.poll(10.55), 10.55).position.isApprox(defaultHeadPose().position));
+  EXPECT_EQ(guard.state(), HeadGuard::State::Fallback);
+  EXPECT_EQ(warnings.size(), 1u);
+  source.receive(samplePackets()[1], 11.0);
+  EXPECT_TRUE(guard.head(source.poll(11.0), 11.0).position.isApprox(Eigen::Vector3f(0.13f, 1.61f, 0.24f), 1e-5f));
+  EXPECT_EQ(source.stats().absurd, 1u);
+}
+
 TEST(DTrack, BadPacketsAreDroppedAndCountedByKind) {
   const auto good = samplePackets()[0];
   const std::string body = "6d 1 [0 1.000][1.0 2.0 3.0 0 0 0][1 0 0 0 1 0 0 0 1]\r\n";
