@@ -6,7 +6,8 @@ add_library(mpscave_sim STATIC
   src/PressureSolver.cpp
   src/CholmodSolver.cpp
   src/ParticleOutput.cpp
-  src/Run.cpp)
+  src/Run.cpp
+  src/Validation.cpp)
 target_include_directories(mpscave_sim PUBLIC include PRIVATE src)
 target_link_libraries(mpscave_sim
   PUBLIC Eigen3::Eigen

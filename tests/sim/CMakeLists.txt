@@ -7,6 +7,7 @@ add_executable(mpscave_sim_tests
   PressureSolverTest.cpp
   HydrostaticTest.cpp
   DamBreak2dTest.cpp
+  StudyGuardTest.cpp
   DamBreak3dTest.cpp
   FailureTest.cpp
   ParticleOutputTest.cpp

@@ -7,28 +7,10 @@
 #include "SimTestSupport.hpp"
 #include "mpscave/sim/Run.hpp"
 #include "mpscave/sim/Simulation.hpp"
+#include "mpscave/sim/Validation.hpp"
 
 using namespace mpscave::sim;
 
-namespace {
-
-/// Mean |Z_sim(T + shift) / Z_exp(T) - 1| over the experimental points.
-double meanRelativeError(const std::vector<double>& ts, const std::vector<double>& zs,
-                         const std::vector<std::pair<double, double>>& experiment, double shift) {
-  auto zAt = [&](double t) {
-    for (std::size_t k = 1; k < ts.size(); ++k)
-      if (ts[k] >= t) {
-        const double f = (t - ts[k - 1]) / (ts[k] - ts[k - 1]);
-        return zs[k - 1] + f * (zs[k] - zs[k - 1]);
-      }
-    return zs.back();
-  };
-  double sum = 0;
-  for (const auto& [t, z] : experiment) sum += std::abs(zAt(t + shift) / z - 1.0);
-  return sum / static_cast<double>(experiment.size());
-}
-
-}  // namespace
 
 TEST(DamBreak2d, SurgeFrontFollowsMartinMoyce) {
   const Scene scene = test::shippedScene("dam_break_2d.json");
@@ -51,15 +33,8 @@ TEST(DamBreak2d, SurgeFrontFollowsMartinMoyce) {
   runSimulation(*sim, 3.4 / timeScale, callbacks);  // past T = 3, with room for a shift
   EXPECT_EQ(sim->particleCount(ParticleType::Fluid), fluidCount);
 
-  const double unshifted = meanRelativeError(ts, zs, experiment, 0.0);
-  double best = unshifted, bestShift = 0.0;
-  for (double shift = -0.35; shift <= 0.35 + 1e-9; shift += 0.005) {
-    const double e = meanRelativeError(ts, zs, experiment, shift);
-    if (e < best) {
-      best = e;
-      bestShift = shift;
-    }
-  }
+  const FrontError error = surgeFrontError(ts, zs, experiment);
+  const double unshifted = error.unshifted, best = error.shifted, bestShift = error.shift;
   for (const auto& [t, z] : experiment)
     std::printf("  T %.3f  Z_exp %.3f  Z_sim %.3f  Z_sim(T%+.3f) %.3f\n", t, z,
                 zs[std::lower_bound(ts.begin(), ts.end(), t) - ts.begin()], bestShift,
