@@ -225,7 +225,13 @@ std::vector<RunSpec> makePlan(const std::vector<Case>& cases, bool quick) {
   return plan;
 }
 
-struct StopRun {};  // thrown from the step callback when a run exceeds its wall-time budget
+struct StopRun {};
+
+/// The speed a "left the domain" failure names ("...; speed 21991.3 m/s"), 0 when none.
+double speedIn(const std::string& message) {
+  const auto at = message.rfind("speed ");
+  return at == std::string::npos ? 0.0 : std::atof(message.c_str() + at + 6);
+}  // thrown from the step callback when a run exceeds its wall-time budget
 
 Result runOne(const Case& c, const RunSpec& spec, const std::string& shared, const fs::path& seriesDir, double maxWall) {
   Result out;
@@ -298,7 +304,7 @@ Result runOne(const Case& c, const RunSpec& spec, const std::string& shared, con
     out.failure = what.find("did not converge") != std::string::npos ? "solver"
                   : what.find("not finite") != std::string::npos   ? "blow-up"
                   : what.find("left the domain") != std::string::npos
-                      ? (maxSpeed > 10.0 * std::sqrt(2.0 * g * height) ? "blow-up" : "penetration")
+                      ? (std::max(maxSpeed, speedIn(what)) > 10.0 * std::sqrt(2.0 * g * height) ? "blow-up" : "penetration")
                       : "other";
     out.detail = what;
   } catch (const StopRun&) {
