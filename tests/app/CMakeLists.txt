@@ -4,4 +4,8 @@ target_link_libraries(mpscave_app_tests PRIVATE mpscave_warnings GTest::gtest_ma
 target_compile_definitions(mpscave_app_tests PRIVATE MPSCAVE_BINARY="$<TARGET_FILE:mpscave>"
                                                      MPSCAVE_ASSETS="${MPSCAVE_ASSETS}")
 add_dependencies(mpscave_app_tests mpscave)
+if(TARGET mpscave_study)  # the study's resume test (bench/ built)
+  target_compile_definitions(mpscave_app_tests PRIVATE MPSCAVE_STUDY="$<TARGET_FILE:mpscave_study>")
+  add_dependencies(mpscave_app_tests mpscave_study)
+endif()
 gtest_discover_tests(mpscave_app_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

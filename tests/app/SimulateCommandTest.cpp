@@ -261,3 +261,45 @@ TEST_F(SimulateCommand, RenderThroughADisplayWithTracking) {
   r = run("tracking replay:" + (dir_ / "live.csv").string() + " --seconds 0.2 --quiet");
   ASSERT_EQ(r.code, 0) << r.output;
 }
+
+#ifdef MPSCAVE_STUDY
+// bench/mpscave_study: a quick study of one case writes one CSV row per planned run; started again after
+// an interruption (rows lost), it runs only what is missing.
+TEST_F(SimulateCommand, StudyResumesWithoutRedoingFinishedRuns) {
+  const std::string study = std::string(MPSCAVE_STUDY) + " --quick --only still_2d --jobs 2 --out " + (dir_ / "s").string();
+  auto run2 = [](const std::string& command) {
+    Result r;
+    FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+    std::array<char, 4096> buffer{};
+    while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
+    const int status = pclose(pipe);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+  };
+  Result r = run2(study);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto rows = [&] {
+    std::ifstream in(dir_ / "s" / "runs.csv");
+    std::vector<std::string> lines;
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    return lines;
+  };
+  const auto all = rows();
+  ASSERT_GT(all.size(), 10u);
+  EXPECT_NE(r.output.find("0 already in"), std::string::npos) << r.output;
+  // Interrupted: the last five rows never made it.
+  {
+    std::ofstream out(dir_ / "s" / "runs.csv");
+    for (std::size_t i = 0; i + 5 < all.size(); ++i) out << all[i] << '\n';
+  }
+  r = run2(study);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find(std::to_string(all.size() - 6) + " already in"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("5 to run"), std::string::npos) << r.output;
+  EXPECT_EQ(rows().size(), all.size());
+  // Failures are named: the 8 ms step fails in the still tank.
+  std::stringstream csv;
+  csv << std::ifstream(dir_ / "s" / "runs.csv").rdbuf();
+  EXPECT_NE(csv.str().find(",failed,penetration,"), std::string::npos);
+}
+#endif  // MPSCAVE_STUDY
