@@ -43,6 +43,7 @@ struct Content {
   render::TriangleMesh water;
   std::optional<sim::Snapshot> snapshot;
   std::optional<sim::Scene> scene;
+  std::optional<sim::Viewer> viewer;  ///< the scene's or the cache's /viewer
   std::vector<render::SceneMesh> statics;
   bool planar = false;  ///< y up (2D slabs) instead of z up
   Eigen::AlignedBox3f box;
@@ -55,7 +56,10 @@ struct Content {
 Content loadContent(const RenderOptions& o) {
   if (o.mesh.empty() == o.snapshot.empty()) throw std::invalid_argument("give one of --mesh and --snapshot");
   Content c;
-  if (!o.scene.empty()) c.scene = sim::loadScene(o.scene);
+  if (!o.scene.empty()) {
+    c.scene = sim::loadScene(o.scene);
+    c.viewer = c.scene->viewer;
+  }
   if (!o.mesh.empty()) {
     c.water = render::hasSuffix(o.mesh, ".ply") ? render::readPly(o.mesh)
                                                 : render::importMesh(o.mesh, {1.0, render::UpAxis::Z}).mesh;
@@ -114,9 +118,9 @@ vr::Navigation startNavigation(const Content& c, const RenderOptions& o) {
   std::optional<Eigen::Vector3f> position, target;
   if (!o.viewer.empty()) position = vector3(o.viewer, "--viewer");
   if (!o.lookAt.empty()) target = vector3(o.lookAt, "--look-at");
-  if (!position && c.scene && c.scene->viewer.position) {
-    position = c.scene->viewer.position->cast<float>();
-    if (c.scene->viewer.lookAt) target = c.scene->viewer.lookAt->cast<float>();
+  if (!position && c.viewer && c.viewer->position) {
+    position = c.viewer->position->cast<float>();
+    if (c.viewer->lookAt) target = c.viewer->lookAt->cast<float>();
   }
   if (!target) target = c.centre();
   if (!position) {
@@ -199,7 +203,8 @@ std::vector<std::unique_ptr<render::Window>> openWindows(const vr::Display& disp
   return windows;
 }
 
-int renderThroughDisplay(const Content& c, const RenderOptions& o) {
+int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* water = nullptr,
+                         double speed = 1.0) {
   vr::Display display = vr::loadDisplay(o.display);
   if (!o.stereo.empty()) vr::setStereoMode(display, *vr::parseStereoMode(o.stereo));
   if (o.swapEyes) display.swapEyes = true;
@@ -238,10 +243,28 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o) {
   const auto started = Clock::now();
   Eigen::Vector3f headOffset = Eigen::Vector3f::Zero();  // the simulated head's keyboard offset
   double previous = 0.0;
-  const int frameLimit = o.frames > 0 ? o.frames : std::numeric_limits<int>::max();
+  int frameLimit = o.frames > 0 ? o.frames : std::numeric_limits<int>::max();
+  if (water && !o.window && o.frames <= 0) frameLimit = static_cast<int>(water->count());
+  std::size_t shownWater = static_cast<std::size_t>(-1);
   for (int frame = 0; frame < frameLimit; ++frame) {
     // Windows run on the wall clock; off-screen frames on the frame clock (same command, same images).
-    const double t = o.window ? msSince(started) / 1000.0 : frame / o.fps;
+    double t = o.window ? msSince(started) / 1000.0 : frame / o.fps;
+    if (water) {  // which water frame: lock-step off-screen, the clock's in a window
+      std::size_t k = 0;
+      if (!o.window) {
+        if (static_cast<std::size_t>(frame) >= water->count()) break;
+        k = static_cast<std::size_t>(frame);
+        t = water->time(k) - water->time(0);
+      } else {
+        const double at = water->time(0) + speed * t;
+        if (at > water->time(water->count() - 1) + 1e-9 && o.frames <= 0) break;  // played to the end
+        while (k + 1 < water->count() && water->time(k + 1) <= at) ++k;
+      }
+      if (k != shownWater) {
+        renderer.setWater(water->mesh(k));
+        shownWater = k;
+      }
+    }
     const double dt = frame > 0 ? t - previous : 0.0;
     previous = t;
     if (!windows.empty()) {
@@ -299,6 +322,7 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o) {
                       {"views", rv.size()},
                       {"skipped", skipped},
                       {"render_ms", ms}});
+    if (water) frames.back()["water_frame"] = shownWater;
     if (!o.quiet && (!o.window || frame % 60 == 0))
       std::fprintf(stderr, "frame %d%s: %zu views in %.0f ms\n", frame + 1,
                    o.frames > 0 ? ("/" + std::to_string(o.frames)).c_str() : "", rv.size(), ms);
@@ -332,6 +356,19 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o) {
 }
 
 }  // namespace
+
+int renderWaterFrames(const RenderOptions& o, WaterFrames& water, double speed) {
+  if (water.count() == 0) throw std::invalid_argument("no frames to play");
+  if (o.out.empty() && !o.window) throw std::invalid_argument("give --out (a folder), --window, or both");
+  if (render::hasSuffix(o.out, ".png")) throw std::invalid_argument("--out " + o.out + ": a folder");
+  vr::loadDisplay(o.display);
+  vr::openTracking(o.tracking == "dtrack" || o.tracking.rfind("dtrack:", 0) == 0 ? "fixed" : o.tracking);
+  Content c;
+  c.planar = water.planar();
+  c.box = water.bounds();
+  c.viewer = water.viewer();
+  return renderThroughDisplay(c, o, &water, speed);
+}
 
 int runRenderCommand(const RenderOptions& o) {
   if (o.window && o.display.empty()) throw std::invalid_argument("--window shows a display: give --display too");

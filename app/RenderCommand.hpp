@@ -3,9 +3,13 @@
 // through a display configuration (CAVE walls, HMD eyes) with a tracked or scripted head into a folder of
 // per-wall, per-eye images and unfolded CAVE pictures.
 
+#include <Eigen/Geometry>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "mpscave/render/TriangleMesh.hpp"
+#include "mpscave/sim/Scene.hpp"
 
 namespace mpscave::app {
 
@@ -39,6 +43,23 @@ struct RenderOptions {
   double pixelScale = 1.0;              ///< scale every screen's pixel size (quick checks)
   bool window = false;                  ///< show each screen in a desktop window (X display); --out optional
 };
+
+/// Water that changes from frame to frame while a display is rendered (`mpscave play`: a baked cache).
+class WaterFrames {
+ public:
+  virtual ~WaterFrames() = default;
+  virtual std::size_t count() const = 0;
+  virtual double time(std::size_t frame) const = 0;  ///< s, increasing
+  virtual render::TriangleMesh mesh(std::size_t frame) = 0;
+  virtual Eigen::AlignedBox3f bounds() const = 0;  ///< of everything (tank included): ground, default viewer
+  virtual bool planar() const = 0;                 ///< 2D slab, y up
+  virtual std::optional<sim::Viewer> viewer() const = 0;
+};
+
+/// Renders `frames` through `options.display`: off-screen frame k shows water frame k (lock-step, every
+/// frame); in a window the water frame of the wall clock times `speed` (newest not after it). Returns the
+/// exit code.
+int renderWaterFrames(const RenderOptions& options, WaterFrames& frames, double speed);
 
 /// Returns the exit code; throws InputError / std::invalid_argument on bad input, GraphicsUnavailable
 /// when no EGL context can be made (main turns that into exit code 3).

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <exception>
 
+#include "CacheCommands.hpp"
 #include "RenderCommand.hpp"
 #include "SimulateCommand.hpp"
 #include "SurfaceCommand.hpp"
@@ -16,6 +17,36 @@
 #include "mpscave/sim/Scene.hpp"
 #include "mpscave/vr/Display.hpp"
 #include "mpscave/vr/Errors.hpp"
+
+namespace {
+
+/// The options of rendering through a display, shared by `render` and `play`.
+void addDisplayOptions(CLI::App* c, mpscave::app::RenderOptions& o) {
+  c->add_option("--display", o.display,
+                  "Display file (assets/displays/*.json or a ParaView .pvx): per-wall, per-eye images and the "
+                  "unfolded CAVE");
+  c->add_option("--tracking", o.tracking,
+                  "Head tracking: fixed, fixed:X,Y,Z[,YAW], dtrack[:PORT], replay:LOG.csv, or a path/tracking "
+                  "file (.json, .csv)");
+  c->add_option("--record", o.record, "Record the tracking samples to this log (replay:LOG plays it)");
+  c->add_option("--frames", o.frames,
+                  "Frames to render through the display (default 1; with --window: until closed)")
+      ->check(CLI::Range(1, 10000000));
+  c->add_flag("--window", o.window,
+                "Show each screen in a desktop window (needs an X display; Xvfb works): WASD move, Q/E turn, "
+                "arrow keys move the head");
+  c->add_option("--fps", o.fps, "Frame rate for the tracking clock")->check(CLI::Range(1.0, 1000.0));
+  c->add_option("--viewer", o.viewer, "Where the viewer stands (tracker origin) x,y,z (m)")->delimiter(',');
+  c->add_option("--look-at", o.lookAt, "A point the viewer faces x,y,z (m)")->delimiter(',');
+  c->add_option("--stereo", o.stereo, "Override every screen's stereo mode")
+      ->check(CLI::IsMember(mpscave::vr::stereoModeWords()));
+  c->add_flag("--swap-eyes", o.swapEyes, "Swap the left and right eye images");
+  c->add_option("--eye-separation", o.eyeSeparation, "Eye separation, m")->check(CLI::Range(0.0, 0.5));
+  c->add_option("--pixel-scale", o.pixelScale, "Scale every screen's pixel size (e.g. 0.25 for quick checks)")
+      ->check(CLI::Range(0.001, 4.0));
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"mpscave: stand inside water scenes simulated live with MPS"};
@@ -76,28 +107,7 @@ int main(int argc, char** argv) {
   ren->add_option("--size", render.size, "WIDTHxHEIGHT (default 1280x1024)");
   ren->add_option("--samples", render.samples, "MSAA samples (1-4 on llvmpipe)")->check(CLI::Range(1, 16));
   ren->add_flag("--quiet", render.quiet, "No summary line");
-  ren->add_option("--display", render.display,
-                  "Display file (assets/displays/*.json or a ParaView .pvx): per-wall, per-eye images and the "
-                  "unfolded CAVE");
-  ren->add_option("--tracking", render.tracking,
-                  "Head tracking: fixed, fixed:X,Y,Z[,YAW], dtrack[:PORT], replay:LOG.csv, or a path/tracking "
-                  "file (.json, .csv)");
-  ren->add_option("--record", render.record, "Record the tracking samples to this log (replay:LOG plays it)");
-  ren->add_option("--frames", render.frames,
-                  "Frames to render through the display (default 1; with --window: until closed)")
-      ->check(CLI::Range(1, 10000000));
-  ren->add_flag("--window", render.window,
-                "Show each screen in a desktop window (needs an X display; Xvfb works): WASD move, Q/E turn, "
-                "arrow keys move the head");
-  ren->add_option("--fps", render.fps, "Frame rate for the tracking clock")->check(CLI::Range(1.0, 1000.0));
-  ren->add_option("--viewer", render.viewer, "Where the viewer stands (tracker origin) x,y,z (m)")->delimiter(',');
-  ren->add_option("--look-at", render.lookAt, "A point the viewer faces x,y,z (m)")->delimiter(',');
-  ren->add_option("--stereo", render.stereo, "Override every screen's stereo mode")
-      ->check(CLI::IsMember(mpscave::vr::stereoModeWords()));
-  ren->add_flag("--swap-eyes", render.swapEyes, "Swap the left and right eye images");
-  ren->add_option("--eye-separation", render.eyeSeparation, "Eye separation, m")->check(CLI::Range(0.0, 0.5));
-  ren->add_option("--pixel-scale", render.pixelScale, "Scale every screen's pixel size (e.g. 0.25 for quick checks)")
-      ->check(CLI::Range(0.001, 4.0));
+  addDisplayOptions(ren, render);
 
   mpscave::app::DisplayOptions displayOptions;
   CLI::App* disp = app.add_subcommand("display", "Check a display file and print its screens and view frusta");
@@ -113,6 +123,24 @@ int main(int argc, char** argv) {
   track->add_option("--record", trackingOptions.record, "Write the samples to this log");
   track->add_flag("--quiet", trackingOptions.quiet, "No pose lines");
 
+  mpscave::app::BakeOptions bake;
+  CLI::App* bk = app.add_subcommand("bake", "Run a scene and store its frames in a particle cache (for play)");
+  bk->add_option("scene", bake.scene, "Scene file (JSON)")->required();
+  bk->add_option("--out", bake.out, "Cache file to write")->required();
+  bk->add_option("--until", bake.until, "Stop at this simulated time (s)")->check(CLI::NonNegativeNumber);
+  bk->add_flag("--meshes", bake.meshes, "Store the water surface of every frame too (play needs no reconstruction)");
+  bk->add_option("--threads", bake.threads, "Worker threads")->check(CLI::PositiveNumber);
+  bk->add_flag("--quiet", bake.quiet, "No progress display");
+
+  mpscave::app::PlayOptions play;
+  CLI::App* pl = app.add_subcommand("play", "Show a baked cache through a display, off-screen or in a window");
+  pl->add_option("cache", play.cache, "Cache written by bake")->required();
+  pl->add_option("--speed", play.speed, "Window: simulated seconds per wall second")->check(CLI::Range(0.01, 100.0));
+  pl->add_option("--out", play.render.out, "Folder for the off-screen images (optional with --window)");
+  pl->add_flag("--quiet", play.render.quiet, "No summary lines");
+  pl->add_option("--samples", play.render.samples, "MSAA samples")->check(CLI::Range(1, 16));
+  addDisplayOptions(pl, play.render);
+
   CLI::App* params = app.add_subcommand("scene-params", "Print the scene file parameter table (Markdown)");
 
   try {
@@ -126,6 +154,11 @@ int main(int argc, char** argv) {
     if (*ren) {
       if (render.window && ren->count("--frames") == 0) render.frames = 0;  // until the window is closed
       return mpscave::app::runRenderCommand(render);
+    }
+    if (*bk) return mpscave::app::runBakeCommand(bake);
+    if (*pl) {
+      play.render.frames = pl->count("--frames") ? play.render.frames : 0;  // default: every frame / until the end
+      return mpscave::app::runPlayCommand(play);
     }
     if (*disp) return mpscave::app::runDisplayCommand(displayOptions);
     if (*track) return mpscave::app::runTrackingCommand(trackingOptions);

@@ -7,8 +7,9 @@ add_library(mpscave_sim STATIC
   src/CholmodSolver.cpp
   src/ParticleOutput.cpp
   src/Run.cpp
-  src/Validation.cpp)
+  src/Validation.cpp
+  src/ParticleCache.cpp)  # zlib
 target_include_directories(mpscave_sim PUBLIC include PRIVATE src)
 target_link_libraries(mpscave_sim
   PUBLIC Eigen3::Eigen
-  PRIVATE mpscave_warnings TBB::tbb nlohmann_json::nlohmann_json SuiteSparse::cholmod)
+  PRIVATE mpscave_warnings TBB::tbb nlohmann_json::nlohmann_json SuiteSparse::cholmod ZLIB::ZLIB)

@@ -542,11 +542,13 @@ const RenderSettings& Renderer::settings() const {
 }
 
 void Renderer::setWater(const TriangleMesh& mesh) {
+  impl_->context->makeCurrent();  // a window's context may have been current since
   upload(mesh, impl_->waterMesh);
   impl_->haveWater = true;
 }
 
 void Renderer::setSceneMeshes(const std::vector<SceneMesh>& meshes) {
+  impl_->context->makeCurrent();
   impl_->meshes.clear();
   for (const auto& m : meshes) {
     GpuMesh g = upload(m.mesh);
@@ -557,6 +559,7 @@ void Renderer::setSceneMeshes(const std::vector<SceneMesh>& meshes) {
 
 void Renderer::setParticles(const sim::Snapshot& s, const ParticleColouring& c) {
   Impl& r = *impl_;
+  r.context->makeCurrent();
   const std::vector<float>* field = nullptr;
   if (c.field != "speed" && c.field != "type") {
     const auto it = s.fields.find(c.field);

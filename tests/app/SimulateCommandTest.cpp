@@ -262,6 +262,60 @@ TEST_F(SimulateCommand, RenderThroughADisplayWithTracking) {
   ASSERT_EQ(r.code, 0) << r.output;
 }
 
+// `mpscave bake` and `mpscave play`: a baked cache plays through a CAVE frame by frame (with or without
+// stored meshes); a truncated cache plays the frames before the cut with a warning; a file that is not a
+// cache, or has no whole frame, exits 2.
+TEST_F(SimulateCommand, BakeAndPlayACache) {
+  const std::string scene = writeScene(kTiny);
+  const std::string cache = (dir_ / "tiny.mpscache").string();
+  Result r = run("bake " + scene + " --out " + cache + " --meshes");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("3 frames"), std::string::npos) << r.output;
+  const std::string cave = std::string(MPSCAVE_ASSETS) + "/displays/cave4.json";
+  r = run("play " + cache + " --display " + cave + " --pixel-scale 0.05 --out " + (dir_ / "p").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* name : {"front_left_00000.png", "front_right_00002.png", "unfolded_left_00002.png", "summary.json"})
+    EXPECT_TRUE(fs::exists(dir_ / "p" / name)) << name;
+  EXPECT_FALSE(fs::exists(dir_ / "p" / "front_left_00003.png"));
+  std::stringstream summary;
+  summary << std::ifstream(dir_ / "p" / "summary.json").rdbuf();
+  EXPECT_NE(summary.str().find("\"water_frame\": 2"), std::string::npos);
+  // Without meshes the surface is rebuilt from the particles: the same pictures.
+  r = run("bake " + scene + " --out " + (dir_ / "bare.mpscache").string() + " --quiet");
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = run("play " + (dir_ / "bare.mpscache").string() + " --display " + cave + " --pixel-scale 0.05 --out " +
+          (dir_ / "q").string() + " --quiet");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto bytes = [](const fs::path& p) {
+    std::stringstream s;
+    s << std::ifstream(p, std::ios::binary).rdbuf();
+    return s.str();
+  };
+  EXPECT_TRUE(bytes(dir_ / "p" / "front_left_00002.png") == bytes(dir_ / "q" / "front_left_00002.png"));
+  // In a window (Xvfb) at real-time rate, to the cache's end.
+  r = run("play " + cache + " --display " + std::string(MPSCAVE_ASSETS) + "/displays/desktop.json --window --speed 0.5",
+          "xvfb-run -a -s '-screen 0 1280x1024x24'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("frames,"), std::string::npos) << r.output;
+  // Truncated: the frames before the cut play, with a warning naming the damage.
+  const std::string whole = bytes(cache);
+  std::ofstream(dir_ / "cut.mpscache", std::ios::binary) << whole.substr(0, whole.size() - 100);
+  r = run("play " + (dir_ / "cut.mpscache").string() + " --display " + cave + " --pixel-scale 0.05 --out " +
+          (dir_ / "c").string() + " --quiet");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("truncated in frame 2"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir_ / "c" / "front_left_00001.png"));
+  EXPECT_FALSE(fs::exists(dir_ / "c" / "front_left_00002.png"));
+  std::ofstream(dir_ / "none.mpscache") << "not a cache";
+  r = run("play " + (dir_ / "none.mpscache").string() + " --display " + cave + " --out " + (dir_ / "n").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("not an mpscave particle cache"), std::string::npos) << r.output;
+  std::ofstream(dir_ / "head.mpscache", std::ios::binary) << whole.substr(0, 2000);
+  r = run("play " + (dir_ / "head.mpscache").string() + " --display " + cave + " --out " + (dir_ / "h").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("no frame before it to play"), std::string::npos) << r.output;
+}
+
 #ifdef MPSCAVE_STUDY
 // bench/mpscave_study: a quick study of one case writes one CSV row per planned run; started again after
 // an interruption (rows lost), it runs only what is missing.

@@ -8,6 +8,7 @@ add_executable(mpscave_sim_tests
   HydrostaticTest.cpp
   DamBreak2dTest.cpp
   StudyGuardTest.cpp
+  ParticleCacheTest.cpp
   DamBreak3dTest.cpp
   FailureTest.cpp
   ParticleOutputTest.cpp

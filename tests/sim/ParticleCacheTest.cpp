@@ -1,0 +1,97 @@
+// The particle cache (bake/play): frames round-trip exactly; a truncated or damaged file is reported and
+// the frames before the damage still read.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "SimTestSupport.hpp"
+#include "mpscave/sim/Errors.hpp"
+#include "mpscave/sim/ParticleCache.hpp"
+#include "mpscave/sim/Run.hpp"
+#include "mpscave/sim/Simulation.hpp"
+
+using namespace mpscave::sim;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<Snapshot> bakeFrames(const std::string& path, int count) {
+  Scene scene = test::shippedScene("hydrostatic_2d.json");
+  scene.l0 = 0.025;
+  auto sim = Simulation::create(scene);
+  CacheHeader h;
+  const Snapshot first = sim->snapshot();
+  h.dimension = first.dimension;
+  h.l0 = first.l0;
+  h.types = first.types;
+  h.metadata = R"({"scene": "hydrostatic_2d.json"})";
+  ParticleCacheWriter writer(path, h);
+  std::vector<Snapshot> frames;
+  for (int k = 0; k < count; ++k) {
+    if (k > 0)
+      for (int s = 0; s < 5; ++s) sim->step();
+    frames.push_back(sim->snapshot());
+    writer.add(frames.back(), k == 1 ? std::string("a blob for frame 1") : std::string());
+  }
+  return frames;
+}
+
+std::string bytesOf(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+}  // namespace
+
+TEST(ParticleCache, FramesRoundTripExactly) {
+  const std::string path = (fs::temp_directory_path() / "mpscave_cache_roundtrip.mpscache").string();
+  const auto frames = bakeFrames(path, 4);
+  ParticleCacheReader reader(path);
+  EXPECT_TRUE(reader.problem().empty()) << reader.problem();
+  ASSERT_EQ(reader.frames(), 4u);
+  EXPECT_NE(reader.header().metadata.find("hydrostatic_2d.json"), std::string::npos);
+  for (std::size_t k = 0; k < 4; ++k) {
+    const CacheFrame f = reader.read(k);
+    EXPECT_DOUBLE_EQ(f.snapshot.time, frames[k].time);
+    EXPECT_EQ(f.snapshot.step, frames[k].step);
+    ASSERT_EQ(f.snapshot.size(), frames[k].size());
+    for (std::size_t i = 0; i < f.snapshot.size(); ++i) {
+      ASSERT_EQ(f.snapshot.positions[i], frames[k].positions[i]);
+      ASSERT_EQ(f.snapshot.velocities[i], frames[k].velocities[i]);
+      ASSERT_EQ(f.snapshot.fields.at("pressure")[i], frames[k].fields.at("pressure")[i]);
+      ASSERT_EQ(f.snapshot.types[i], frames[k].types[i]);
+    }
+    EXPECT_EQ(f.extra, k == 1 ? "a blob for frame 1" : "");
+  }
+}
+
+TEST(ParticleCache, TruncatedAndDamagedFilesKeepTheFramesBefore) {
+  const std::string path = (fs::temp_directory_path() / "mpscave_cache_damage.mpscache").string();
+  bakeFrames(path, 4);
+  const std::string whole = bytesOf(path);
+  ParticleCacheReader sound(path);
+  // Cut anywhere after the header: the frames wholly before the cut remain, the rest is "truncated".
+  std::size_t lastCount = 4;
+  for (std::size_t cut = whole.size() - 1; cut > whole.size() / 3; cut -= whole.size() / 17) {
+    const std::string cutPath = path + ".cut";
+    std::ofstream(cutPath, std::ios::binary) << whole.substr(0, cut);
+    ParticleCacheReader r(cutPath);
+    EXPECT_NE(r.problem().find("truncated in frame " + std::to_string(r.frames())), std::string::npos) << r.problem();
+    EXPECT_LE(r.frames(), lastCount);
+    lastCount = r.frames();
+    for (std::size_t k = 0; k < r.frames(); ++k) EXPECT_EQ(r.read(k).snapshot.time, sound.time(k));
+  }
+  // A flipped byte inside frame 2's data: frames 0 and 1 remain, frame 2 is reported damaged.
+  std::string bad = whole;
+  const std::size_t inFrame2 = whole.size() * 5 / 8;
+  bad[inFrame2] = static_cast<char>(bad[inFrame2] ^ 0x5a);
+  std::ofstream(path + ".bad", std::ios::binary) << bad;
+  ParticleCacheReader r(path + ".bad");
+  EXPECT_NE(r.problem().find("is damaged"), std::string::npos) << r.problem();
+  EXPECT_GE(r.frames(), 1u);
+  EXPECT_LT(r.frames(), 4u);
+  // Not a cache at all.
+  std::ofstream(path + ".txt") << "hello";
+  EXPECT_THROW(ParticleCacheReader(path + ".txt"), InputError);
+}
