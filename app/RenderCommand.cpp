@@ -238,7 +238,7 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* 
   }
 
   nlohmann::json frames = nlohmann::json::array();
-  double renderMs = 0.0;
+  double renderMs = 0.0, latencySum = 0.0;
   std::size_t viewCount = 0, skippedCount = 0, files = 0;
   const auto started = Clock::now();
   Eigen::Vector3f headOffset = Eigen::Vector3f::Zero();  // the simulated head's keyboard offset
@@ -249,7 +249,14 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* 
   for (int frame = 0; frame < frameLimit; ++frame) {
     // Windows run on the wall clock; off-screen frames on the frame clock (same command, same images).
     double t = o.window ? msSince(started) / 1000.0 : frame / o.fps;
-    if (water) {  // which water frame: lock-step off-screen, the clock's in a window
+    if (water && water->live()) {  // the newest mesh the pipeline made
+      if (auto m = water->newest()) {
+        renderer.setWater(*m);
+        shownWater = shownWater + 1;
+      } else if (water->ended()) {
+        break;
+      }
+    } else if (water) {  // which water frame: lock-step off-screen, the clock's in a window
       std::size_t k = 0;
       if (!o.window) {
         if (static_cast<std::size_t>(frame) >= water->count()) break;
@@ -273,6 +280,7 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* 
       navigation.move(keys.forward, keys.right, keys.turn, dt, vr::NavigationSettings{});
       headOffset += Eigen::Vector3f(keys.headRight, 0.0f, -keys.headForward) * static_cast<float>(dt);
     }
+    const auto poseTime = Clock::now();
     const vr::TrackingSample sample = tracking.source->poll(t);  // sampled just before the frame is drawn
     vr::Pose head = guard.head(sample, t);
     head.position += headOffset;
@@ -313,6 +321,8 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* 
       else if ((s.stereo == vr::StereoMode::Mono && eye[2]) || (eye[0] && eye[1]))
         windows[i]->show(vr::windowImage(s.stereo, eye[0], eye[1], eye[2], frame));
     }
+    const double latency = msSince(poseTime);
+    latencySum += latency;
     frames.push_back({{"frame", frame},
                       {"time", t},
                       {"head", poseJson(head)},
@@ -321,7 +331,8 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* 
                                                                                    : "fallback"},
                       {"views", rv.size()},
                       {"skipped", skipped},
-                      {"render_ms", ms}});
+                      {"render_ms", ms},
+                      {"pose_to_frame_ms", latency}});
     if (water) frames.back()["water_frame"] = shownWater;
     if (!o.quiet && (!o.window || frame % 60 == 0))
       std::fprintf(stderr, "frame %d%s: %zu views in %.0f ms\n", frame + 1,
@@ -329,6 +340,9 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* 
   }
   const vr::TrackingStats stats = tracking.source->stats();
   const double perView = viewCount ? renderMs / static_cast<double>(viewCount) : 0.0;
+  const double wallSeconds = msSince(started) / 1000.0;
+  const double fps = wallSeconds > 0 ? static_cast<double>(frames.size()) / wallSeconds : 0.0;
+  const double meanLatency = frames.empty() ? 0.0 : latencySum / static_cast<double>(frames.size());
   if (!o.out.empty()) {
     nlohmann::json summary = {
         {"display", display.name},
@@ -342,16 +356,21 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* 
         {"files", files},
         {"render_ms_per_view", perView},
         {"skipped_views", skippedCount},
-        {"wall_seconds", msSince(started) / 1000.0},
+        {"wall_seconds", wallSeconds},
+        {"frames_per_second", fps},
+        {"pose_to_frame_ms", meanLatency},
         {"gpu", context->description()}};
+    if (water) summary["pipeline"] = nlohmann::json::parse(water->report());
     const std::string summaryPath = (std::filesystem::path(o.out) / "summary.json").string();
     std::ofstream(summaryPath) << summary.dump(2) << '\n';
     if (!o.quiet)
-      std::fprintf(stderr, "%s: %zu files, %.0f ms per view, %zu views skipped; summary in %s\n", o.out.c_str(), files,
-                   perView, skippedCount, summaryPath.c_str());
+      std::fprintf(stderr, "%s: %zu files, %.0f ms per view, %.1f frames/s, pose to frame %.0f ms, %zu views skipped; summary in %s\n",
+                   o.out.c_str(), files, perView, fps, meanLatency, skippedCount, summaryPath.c_str());
   } else if (!o.quiet) {
-    std::fprintf(stderr, "%zu frames, %.0f ms per view, %zu views skipped\n", frames.size(), perView, skippedCount);
+    std::fprintf(stderr, "%zu frames, %.0f ms per view, %.1f frames/s, pose to frame %.0f ms, %zu views skipped\n",
+                 frames.size(), perView, fps, meanLatency, skippedCount);
   }
+  if (water && !o.quiet) std::fprintf(stderr, "pipeline: %s\n", water->report().c_str());
   return 0;
 }
 

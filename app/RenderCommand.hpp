@@ -54,11 +54,19 @@ class WaterFrames {
   virtual Eigen::AlignedBox3f bounds() const = 0;  ///< of everything (tank included): ground, default viewer
   virtual bool planar() const = 0;                 ///< 2D slab, y up
   virtual std::optional<sim::Viewer> viewer() const = 0;
+  /// Live sources (`mpscave run` in a window): frames come as they are made; the loop takes the newest.
+  virtual bool live() const { return false; }
+  /// Live: the newest mesh if one arrived since the last call.
+  virtual std::optional<render::TriangleMesh> newest() { return std::nullopt; }
+  /// Live: nothing more will come.
+  virtual bool ended() const { return false; }
+  /// JSON kept in summary.json as "pipeline" (timings of the source).
+  virtual std::string report() const { return "{}"; }
 };
 
 /// Renders `frames` through `options.display`: off-screen frame k shows water frame k (lock-step, every
-/// frame); in a window the water frame of the wall clock times `speed` (newest not after it). Returns the
-/// exit code.
+/// frame); in a window the water frame of the wall clock times `speed` (newest not after it), or for a
+/// live source the newest mesh. Returns the exit code.
 int renderWaterFrames(const RenderOptions& options, WaterFrames& frames, double speed);
 
 /// Returns the exit code; throws InputError / std::invalid_argument on bad input, GraphicsUnavailable

@@ -8,6 +8,7 @@
 
 #include "CacheCommands.hpp"
 #include "RenderCommand.hpp"
+#include "RunCommand.hpp"
 #include "SimulateCommand.hpp"
 #include "SurfaceCommand.hpp"
 #include "VrCommands.hpp"
@@ -123,6 +124,17 @@ int main(int argc, char** argv) {
   track->add_option("--record", trackingOptions.record, "Write the samples to this log");
   track->add_flag("--quiet", trackingOptions.quiet, "No pose lines");
 
+  mpscave::app::RunOptions runOptions;
+  CLI::App* rn = app.add_subcommand(
+      "run", "Run a scene live through a display (windows), or in lock step off-screen (--offscreen --out DIR)");
+  rn->add_option("scene", runOptions.scene, "Scene file (JSON)")->required();
+  rn->add_flag("--offscreen", runOptions.offscreen, "No windows: lock-step frames to --out (the same images every run)");
+  rn->add_option("--out", runOptions.render.out, "Folder for the images and summary.json");
+  rn->add_option("--threads", runOptions.threads, "Worker threads")->check(CLI::PositiveNumber);
+  rn->add_option("--samples", runOptions.render.samples, "MSAA samples")->check(CLI::Range(1, 16));
+  rn->add_flag("--quiet", runOptions.render.quiet, "No summary lines");
+  addDisplayOptions(rn, runOptions.render);
+
   mpscave::app::BakeOptions bake;
   CLI::App* bk = app.add_subcommand("bake", "Run a scene and store its frames in a particle cache (for play)");
   bk->add_option("scene", bake.scene, "Scene file (JSON)")->required();
@@ -154,6 +166,10 @@ int main(int argc, char** argv) {
     if (*ren) {
       if (render.window && ren->count("--frames") == 0) render.frames = 0;  // until the window is closed
       return mpscave::app::runRenderCommand(render);
+    }
+    if (*rn) {
+      if (rn->count("--frames") == 0) runOptions.render.frames = 0;  // the scene's end
+      return mpscave::app::runRunCommand(runOptions);
     }
     if (*bk) return mpscave::app::runBakeCommand(bake);
     if (*pl) {

@@ -316,6 +316,46 @@ TEST_F(SimulateCommand, BakeAndPlayACache) {
   EXPECT_NE(r.output.find("no frame before it to play"), std::string::npos) << r.output;
 }
 
+// `mpscave run`: off-screen the pipeline runs in lock step, so two runs give the same images; live in a
+// window (Xvfb) it reports its timings; a failing simulation exits 4.
+TEST_F(SimulateCommand, RunThePipelineOffscreenAndLive) {
+  const std::string scene = writeScene(kTiny);
+  const std::string cave = std::string(MPSCAVE_ASSETS) + "/displays/cave4.json";
+  for (const char* out : {"a", "b"}) {
+    const Result r = run("run " + scene + " --display " + cave + " --offscreen --fps 40 --pixel-scale 0.05 --out " +
+                         (dir_ / out).string() + " --tracking " + std::string(MPSCAVE_ASSETS) + "/tracking/look_around.json");
+    ASSERT_EQ(r.code, 0) << r.output;
+  }
+  const auto bytes = [](const fs::path& p) {
+    std::stringstream s;
+    s << std::ifstream(p, std::ios::binary).rdbuf();
+    return s.str();
+  };
+  for (const char* name : {"front_left_00000.png", "floor_right_00002.png", "unfolded_left_00002.png"}) {
+    ASSERT_TRUE(fs::exists(dir_ / "a" / name)) << name;
+    EXPECT_TRUE(bytes(dir_ / "a" / name) == bytes(dir_ / "b" / name)) << name << " differs between two runs";
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "a" / "front_left_00003.png"));  // t = 0, 0.025, 0.05: the scene's end
+  const std::string summary = bytes(dir_ / "a" / "summary.json");
+  EXPECT_NE(summary.find("\"mode\": \"lock-step\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"skipped_snapshots\": 0"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"pose_to_frame_ms\""), std::string::npos);
+
+  Result r = run("run " + scene + " --display " + std::string(MPSCAVE_ASSETS) + "/displays/desktop.json --pixel-scale 0.1",
+                 "xvfb-run -a -s '-screen 0 1280x1024x24'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("\"mode\":\"live\""), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("simulated_s_per_wall_s"), std::string::npos) << r.output;
+
+  std::string failing = kTiny;
+  failing.replace(failing.find("\"end\": 0.05"), 11, "\"end\": 2, \"step\": \"fixed\", \"dt\": 0.05");
+  r = run("run " + writeScene(failing) + " --display " + cave + " --offscreen --pixel-scale 0.05 --out " +
+          (dir_ / "f").string());
+  EXPECT_EQ(r.code, 4) << r.output;
+  EXPECT_NE(r.output.find("simulation failed at step"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir_ / "f" / "front_left_00000.png"));  // the frames before stay
+}
+
 #ifdef MPSCAVE_STUDY
 // bench/mpscave_study: a quick study of one case writes one CSV row per planned run; started again after
 // an interruption (rows lost), it runs only what is missing.
