@@ -242,6 +242,7 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* 
   std::size_t viewCount = 0, skippedCount = 0, files = 0;
   const auto started = Clock::now();
   Eigen::Vector3f headOffset = Eigen::Vector3f::Zero();  // the simulated head's keyboard offset
+  if (water) water->start();  // the pipeline's threads start once drawing is ready
   double previous = 0.0;
   int frameLimit = o.frames > 0 ? o.frames : std::numeric_limits<int>::max();
   if (water && !o.window && o.frames <= 0) frameLimit = static_cast<int>(water->count());

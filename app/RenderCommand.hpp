@@ -54,6 +54,8 @@ class WaterFrames {
   virtual Eigen::AlignedBox3f bounds() const = 0;  ///< of everything (tank included): ground, default viewer
   virtual bool planar() const = 0;                 ///< 2D slab, y up
   virtual std::optional<sim::Viewer> viewer() const = 0;
+  /// Called once the display is ready (context, shaders, windows), just before the first frame.
+  virtual void start() {}
   /// Live sources (`mpscave run` in a window): frames come as they are made; the loop takes the newest.
   virtual bool live() const { return false; }
   /// Live: the newest mesh if one arrived since the last call.

@@ -42,9 +42,6 @@ class Pipeline final : public WaterFrames {
     for (const auto& p : s.positions) bounds_.extend(p);
     fluid_ = sim_->particleCount(sim::ParticleType::Fluid);  // before the threads: the simulation is theirs
     end_ = scene.endTime;
-    start_ = Clock::now();
-    simThread_ = std::thread([this] { simulate(); });
-    surfaceThread_ = std::thread([this] { reconstruct(); });
   }
   ~Pipeline() override {
     {
@@ -52,8 +49,16 @@ class Pipeline final : public WaterFrames {
       stop_ = true;
     }
     changed_.notify_all();
-    simThread_.join();
-    surfaceThread_.join();
+    if (simThread_.joinable()) simThread_.join();
+    if (surfaceThread_.joinable()) surfaceThread_.join();
+  }
+
+  /// The simulation's clock starts here: after the GL context, shaders and windows exist.
+  void start() override {
+    if (simThread_.joinable()) return;
+    start_ = Clock::now();
+    simThread_ = std::thread([this] { simulate(); });
+    surfaceThread_ = std::thread([this] { reconstruct(); });
   }
 
   std::size_t count() const override { return frames_; }
