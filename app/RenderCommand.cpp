@@ -294,21 +294,12 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* 
                    frame, wall.c_str(), vr::eyeName(s.eye), std::abs(s.distance), s.distance < 0 ? "behind" : "in front of");
       skipped.push_back({{"wall", wall}, {"eye", vr::eyeName(s.eye)}, {"distance_m", s.distance}});
     }
-    std::vector<render::View> rv;
-    std::vector<render::TargetSize> targets;
-    for (const auto& v : views.views) {
-      const vr::Screen& s = display.screens[static_cast<std::size_t>(v.screen)];
-      render::View r = vr::renderView(v.view, navigation.trackerFromWorld(), display.near, display.far);
-      r.viewport = {0, 0, s.width, s.height};
-      r.target = static_cast<int>(targets.size());
-      targets.push_back({s.width, s.height});
-      rv.push_back(r);
-    }
+    const vr::FrameViews rv = vr::frameViews(display, views, navigation.trackerFromWorld());
     const auto drawStart = Clock::now();
-    const std::vector<render::Image> images = renderer.renderFrame(rv, targets);
+    const std::vector<render::Image> images = renderer.renderFrame(rv.views, rv.targets);
     const double ms = msSince(drawStart);
     renderMs += ms;
-    viewCount += rv.size();
+    viewCount += rv.views.size();
     skippedCount += views.skipped.size();
     if (writer) files += writer->write(frame, views, images).size();
     for (std::size_t i = 0; i < windows.size(); ++i) {
@@ -327,17 +318,15 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* 
     frames.push_back({{"frame", frame},
                       {"time", t},
                       {"head", poseJson(head)},
-                      {"head_state", guard.state() == vr::HeadGuard::State::Tracked ? "tracked"
-                                     : guard.state() == vr::HeadGuard::State::Held ? "held"
-                                                                                   : "fallback"},
-                      {"views", rv.size()},
+                      {"head_state", vr::HeadGuard::stateName(guard.state())},
+                      {"views", rv.views.size()},
                       {"skipped", skipped},
                       {"render_ms", ms},
                       {"pose_to_frame_ms", latency}});
     if (water) frames.back()["water_frame"] = shownWater;
     if (!o.quiet && (!o.window || frame % 60 == 0))
       std::fprintf(stderr, "frame %d%s: %zu views in %.0f ms\n", frame + 1,
-                   o.frames > 0 ? ("/" + std::to_string(o.frames)).c_str() : "", rv.size(), ms);
+                   o.frames > 0 ? ("/" + std::to_string(o.frames)).c_str() : "", rv.views.size(), ms);
   }
   const vr::TrackingStats stats = tracking.source->stats();
   const double perView = viewCount ? renderMs / static_cast<double>(viewCount) : 0.0;
@@ -381,9 +370,7 @@ int renderWaterFrames(const RenderOptions& o, WaterFrames& water, double speed) 
   if (water.count() == 0) throw std::invalid_argument("no frames to play");
   if (o.out.empty() && !o.window) throw std::invalid_argument("give --out (a folder), --window, or both");
   if (render::hasSuffix(o.out, ".png")) throw std::invalid_argument("--out " + o.out + ": a folder");
-  vr::loadDisplay(o.display);
-  vr::openTracking(o.tracking == "dtrack" || o.tracking.rfind("dtrack:", 0) == 0 ? "fixed" : o.tracking);
-  Content c;
+  Content c;  // nothing to load: renderThroughDisplay reads the display and tracking before the GPU starts
   c.planar = water.planar();
   c.box = water.bounds();
   c.viewer = water.viewer();

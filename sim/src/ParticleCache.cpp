@@ -114,19 +114,29 @@ void ParticleCacheWriter::add(const Snapshot& s, const std::string& extra) {
 }
 
 ParticleCacheReader::ParticleCacheReader(const std::string& path) : path_(path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw InputError(path, "", "cannot open the cache");
-  std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (data.size() < 16 || std::memcmp(data.data(), kMagic, 8) != 0)
+  const std::uint64_t fileSize = static_cast<std::uint64_t>(in.tellg());
+  // Reads `n` bytes at `at` into `out`; false when the file ends first. One frame in memory at a time.
+  auto readAt = [&](std::uint64_t at, std::uint64_t n, std::string& out) {
+    if (at + n > fileSize) return false;
+    out.resize(n);
+    in.seekg(static_cast<std::streamoff>(at));
+    in.read(out.data(), static_cast<std::streamsize>(n));
+    return static_cast<bool>(in);
+  };
+  std::string head;
+  if (!readAt(0, 16, head) || std::memcmp(head.data(), kMagic, 8) != 0)
     throw InputError(path, "", "not an mpscave particle cache (no MPSCACHE header)");
-  if (get<std::uint32_t>(data.data() + 8) != kVersion)
-    throw InputError(path, "", "cache version " + std::to_string(get<std::uint32_t>(data.data() + 8)) +
+  if (get<std::uint32_t>(head.data() + 8) != kVersion)
+    throw InputError(path, "", "cache version " + std::to_string(get<std::uint32_t>(head.data() + 8)) +
                                    "; this mpscave reads version 1");
-  const std::uint32_t jsonBytes = get<std::uint32_t>(data.data() + 12);
-  if (16 + static_cast<std::uint64_t>(jsonBytes) > data.size()) throw InputError(path, "", "truncated in its header");
+  const std::uint32_t jsonBytes = get<std::uint32_t>(head.data() + 12);
+  std::string text;
+  if (!readAt(16, jsonBytes, text)) throw InputError(path, "", "truncated in its header");
   std::size_t particles = 0;
   try {
-    const auto json = nlohmann::json::parse(data.substr(16, jsonBytes));
+    const auto json = nlohmann::json::parse(text);
     header_.dimension = json.at("dimension").get<int>();
     header_.l0 = json.at("l0").get<double>();
     particles = json.at("particles").get<std::size_t>();
@@ -135,48 +145,49 @@ ParticleCacheReader::ParticleCacheReader(const std::string& path) : path_(path) 
     throw InputError(path, "", std::string("damaged header: ") + e.what());
   }
   std::uint64_t at = 16 + jsonBytes;
-  if (at + particles > data.size()) throw InputError(path, "", "truncated in its particle types");
+  if (!readAt(at, particles, text)) throw InputError(path, "", "truncated in its particle types");
   header_.types.resize(particles);
   for (std::size_t i = 0; i < particles; ++i) {
-    const auto t = static_cast<unsigned char>(data[at + i]);
+    const auto t = static_cast<unsigned char>(text[i]);
     if (t > 2) throw InputError(path, "", "damaged particle types in the header");
     header_.types[i] = static_cast<ParticleType>(t);
   }
   at += particles;
   // Frames: stop at the first that is cut off or does not check out.
-  while (at < data.size()) {
+  std::string frameHead, packed, tail, blob;
+  while (at < fileSize) {
     const std::size_t k = index_.size();
-    const std::string where = " (byte " + std::to_string(at) + " of " + std::to_string(data.size()) + ")";
-    if (data.size() - at < kFrameHeaderBytes) {
+    const std::string where = " (byte " + std::to_string(at) + " of " + std::to_string(fileSize) + ")";
+    if (!readAt(at, kFrameHeaderBytes, frameHead)) {
       problem_ = "truncated in frame " + std::to_string(k) + where;
       break;
     }
-    if (std::memcmp(data.data() + at, kFrameTag, 4) != 0 || get<std::uint32_t>(data.data() + at + 4) != k) {
+    if (std::memcmp(frameHead.data(), kFrameTag, 4) != 0 || get<std::uint32_t>(frameHead.data() + 4) != k) {
       problem_ = "frame " + std::to_string(k) + " is damaged: no frame header" + where;
       break;
     }
     Entry e;
-    e.time = get<double>(data.data() + at + 8);
-    e.step = get<std::int64_t>(data.data() + at + 16);
-    e.raw = get<std::uint32_t>(data.data() + at + 24);
-    e.packed = get<std::uint32_t>(data.data() + at + 28);
-    const std::uint32_t check = get<std::uint32_t>(data.data() + at + 32);
+    e.time = get<double>(frameHead.data() + 8);
+    e.step = get<std::int64_t>(frameHead.data() + 16);
+    e.raw = get<std::uint32_t>(frameHead.data() + 24);
+    e.packed = get<std::uint32_t>(frameHead.data() + 28);
+    const std::uint32_t check = get<std::uint32_t>(frameHead.data() + 32);
     e.offset = at + kFrameHeaderBytes;
     if (e.raw != particles * 7 * sizeof(float)) {
       problem_ = "frame " + std::to_string(k) + " is damaged: wrong size" + where;
       break;
     }
-    if (e.offset + e.packed + 8 > data.size()) {
+    if (!readAt(e.offset, e.packed, packed) || !readAt(e.offset + e.packed, 8, tail)) {
       problem_ = "truncated in frame " + std::to_string(k) + where;
       break;
     }
-    const std::uint32_t blob = get<std::uint32_t>(data.data() + e.offset + e.packed);
-    e.extra = get<std::uint32_t>(data.data() + e.offset + e.packed + 4);
-    if (e.offset + e.packed + 8 + blob > data.size()) {
+    const std::uint32_t blobBytes = get<std::uint32_t>(tail.data());
+    e.extra = get<std::uint32_t>(tail.data() + 4);
+    if (!readAt(e.offset + e.packed + 8, blobBytes, blob)) {
       problem_ = "truncated in frame " + std::to_string(k) + where;
       break;
     }
-    if (crc(data.substr(e.offset, e.packed), data.substr(e.offset + e.packed + 8, blob)) != check) {
+    if (crc(packed, blob) != check) {
       problem_ = "frame " + std::to_string(k) + " is damaged: CRC mismatch" + where;
       break;
     }
@@ -185,7 +196,7 @@ ParticleCacheReader::ParticleCacheReader(const std::string& path) : path_(path) 
       break;
     }
     index_.push_back(e);
-    at = e.offset + e.packed + 8 + blob;
+    at = e.offset + e.packed + 8 + blobBytes;
   }
 }
 

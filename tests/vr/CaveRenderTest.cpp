@@ -23,17 +23,8 @@ render::EglContext& context() {
 std::vector<render::Image> renderDisplay(render::Renderer& renderer, const Display& d, const Pose& head,
                                          DisplayViews& views) {
   views = displayViews(d, head);
-  std::vector<render::View> rv;
-  std::vector<render::TargetSize> targets;
-  for (const auto& v : views.views) {
-    const Screen& s = d.screens[static_cast<std::size_t>(v.screen)];
-    render::View r = renderView(v.view, Eigen::Matrix4f::Identity(), d.near, d.far);
-    r.viewport = {0, 0, s.width, s.height};
-    r.target = static_cast<int>(targets.size());
-    targets.push_back({s.width, s.height});
-    rv.push_back(r);
-  }
-  return renderer.renderFrame(rv, targets);
+  const FrameViews rv = frameViews(d, views, Eigen::Matrix4f::Identity());
+  return renderer.renderFrame(rv.views, rv.targets);
 }
 
 render::RenderSettings plainSettings() {

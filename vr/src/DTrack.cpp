@@ -288,27 +288,17 @@ DTrackSource::~DTrackSource() {
   if (socket_ >= 0) ::close(socket_);
 }
 
+void DTrackSource::countDropped(PacketFault fault, const std::string& detail) {
+  std::uint64_t* counter[] = {nullptr, &stats_.garbage, &stats_.truncated, &stats_.oversized, &stats_.absurd};
+  ++*counter[static_cast<int>(fault)];
+  stats_.lastProblem = std::string(packetFaultName(fault)) + ": " + detail;
+}
+
 void DTrackSource::receive(std::string_view packet, double now) {
   ++stats_.received;
   const DTrackParse p = parseDTrack(packet, settings_.maxPacketBytes);
-  switch (p.fault) {
-    case PacketFault::None:
-      break;
-    case PacketFault::Garbage:
-      ++stats_.garbage;
-      break;
-    case PacketFault::Truncated:
-      ++stats_.truncated;
-      break;
-    case PacketFault::Oversized:
-      ++stats_.oversized;
-      break;
-    case PacketFault::Absurd:
-      ++stats_.absurd;
-      break;
-  }
   if (p.fault != PacketFault::None) {
-    stats_.lastProblem = std::string(packetFaultName(p.fault)) + ": " + p.detail;
+    countDropped(p.fault, p.detail);
     return;
   }
   ++stats_.used;
@@ -335,8 +325,7 @@ TrackingSample DTrackSource::poll(double now) {
     const auto size = static_cast<std::size_t>(n);
     if (size > buffer_.size()) {  // larger than any UDP payload we keep
       ++stats_.received;
-      ++stats_.oversized;
-      stats_.lastProblem = "oversized: " + std::to_string(size) + " bytes";
+      countDropped(PacketFault::Oversized, std::to_string(size) + " bytes");
       continue;
     }
     receive(std::string_view(buffer_.data(), size), now);

@@ -71,6 +71,16 @@ void checkPattern(const std::string& pattern, const std::string& file, const std
     throw ConfigError(file, where, "file pattern \"" + pattern + "\" must be a plain file name");
 }
 
+/// "pixels": [width, height]; integer sizes out of range are reported with the screen's name (`place`).
+std::pair<int, int> readPixels(const JsonObject& o, const std::string& place) {
+  if (o.has("pixels")) {
+    const json& p = o.raw("pixels");
+    if (p.is_array() && p.size() == 2 && p[0].is_number_integer() && p[1].is_number_integer())
+      checkPixels(p[0].get<int>(), p[1].get<int>(), o.file(), place);
+  }
+  return o.integerPair("pixels", 1, kMaxPixels);
+}
+
 StereoMode readMode(const JsonObject& o, const char* key, StereoMode fallback) {
   return *parseStereoMode(o.word(key, stereoModeWords(), std::string(stereoModeName(fallback))));
 }
@@ -135,14 +145,7 @@ void readCave(const JsonObject& root, Display& d) {
     if (!names.insert(s.name).second) w.fail(w.at("name"), "two walls are named \"" + s.name + "\"");
     const std::string place = screenPlace("wall", s.name, where);
     // Sizes first: a zero or negative size is reported as such, before the corners are looked at.
-    if (w.has("pixels")) {
-      const json& p = w.raw("pixels");
-      if (p.is_array() && p.size() == 2 && p[0].is_number_integer() && p[1].is_number_integer())
-        checkPixels(p[0].get<int>(), p[1].get<int>(), d.file, place);
-    }
-    const auto [width, height] = w.integerPair("pixels", 1, kMaxPixels);
-    s.width = width;
-    s.height = height;
+    std::tie(s.width, s.height) = readPixels(w, place);
     s.corners = ScreenCorners{w.vector3("lower_left"), w.vector3("lower_right"), w.vector3("upper_left")};
     checkRectangle(*s.corners, d.file, place);
     s.stereo = readMode(w, "stereo", mode);
@@ -159,12 +162,7 @@ void readHmd(const JsonObject& root, Display& d) {
   o.rightEye = readFov(h.object("right_eye", {"fov_deg"}));
   Screen s;
   s.name = "hmd";
-  if (h.has("pixels")) {
-    const json& p = h.raw("pixels");
-    if (p.is_array() && p.size() == 2 && p[0].is_number_integer() && p[1].is_number_integer())
-      checkPixels(p[0].get<int>(), p[1].get<int>(), d.file, "at " + h.at("pixels"));
-  }
-  std::tie(s.width, s.height) = h.integerPair("pixels", 1, kMaxPixels);
+  std::tie(s.width, s.height) = readPixels(h, "at " + h.at("pixels"));
   s.stereo = readMode(root.object("stereo", {"mode", "eye_separation", "swap_eyes"}), "mode",
                       StereoMode::SideBySide);
   if (s.stereo == StereoMode::Mono)
@@ -387,6 +385,19 @@ DisplayViews displayViews(const Display& d, const Pose& head) {
         out.views.push_back({i, eye, hmdEyeView({p, head.orientation}, fov)});
       }
     }
+  }
+  return out;
+}
+
+FrameViews frameViews(const Display& d, const DisplayViews& views, const Eigen::Matrix4f& trackerFromWorld) {
+  FrameViews out;
+  for (const auto& v : views.views) {
+    const Screen& s = d.screens[static_cast<std::size_t>(v.screen)];
+    render::View r = renderView(v.view, trackerFromWorld, d.near, d.far);
+    r.viewport = {0, 0, s.width, s.height};
+    r.target = static_cast<int>(out.targets.size());
+    out.targets.push_back({s.width, s.height});
+    out.views.push_back(r);
   }
   return out;
 }

@@ -295,6 +295,18 @@ std::string RecordingSource::description() const { return source_->description()
 HeadGuard::HeadGuard(double holdSeconds, Pose fallback, std::function<void(const std::string&)> warn)
     : hold_(holdSeconds), fallback_(fallback), warn_(std::move(warn)) {}
 
+const char* HeadGuard::stateName(State state) {
+  switch (state) {
+    case State::Tracked:
+      return "tracked";
+    case State::Held:
+      return "held";
+    case State::Fallback:
+      return "fallback";
+  }
+  return "?";
+}
+
 Pose HeadGuard::head(const TrackingSample& sample, double now) {
   const double age = sample.head ? now - sample.headTime : 1e300;
   State next;

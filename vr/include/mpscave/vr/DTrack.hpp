@@ -87,6 +87,7 @@ class DTrackSource final : public TrackingSource {
   void receive(std::string_view packet, double now);
 
  private:
+  void countDropped(PacketFault fault, const std::string& detail);
   DTrackSettings settings_;
   int socket_ = -1;
   int port_ = 0;

@@ -96,4 +96,12 @@ struct DisplayViews {
 /// Every view the display needs for one head pose (tracker space).
 DisplayViews displayViews(const Display& display, const Pose& head);
 
+/// What the renderer draws for those views: each into its own target of its screen's size, seen from
+/// the world through `trackerFromWorld` (the inverse navigation transform).
+struct FrameViews {
+  std::vector<render::View> views;
+  std::vector<render::TargetSize> targets;
+};
+FrameViews frameViews(const Display& display, const DisplayViews& views, const Eigen::Matrix4f& trackerFromWorld);
+
 }  // namespace mpscave::vr

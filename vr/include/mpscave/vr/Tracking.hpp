@@ -124,6 +124,7 @@ class HeadGuard {
   HeadGuard(double holdSeconds, Pose fallback, std::function<void(const std::string&)> warn = {});
   Pose head(const TrackingSample& sample, double now);
   State state() const { return state_; }
+  static const char* stateName(State state);  ///< "tracked", "held", "fallback"
 
  private:
   double hold_;
