@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <algorithm>
 #include <map>
 #include <sstream>
 #include <tuple>
@@ -63,6 +64,95 @@ class PhaseTimer {
   Clock::time_point start_;
 };
 
+/// The scene meshes' signed distance (the smallest over the shapes), sampled once on a regular grid of
+/// spacing h over the domain, so that the step can keep fluid out of them without calling back into the
+/// shapes: trilinear values, central-difference normals.
+template <int Dim>
+class SolidField {
+ public:
+  using Vec = Eigen::Matrix<double, Dim, 1>;
+  SolidField() = default;
+  SolidField(const std::vector<SolidShape>& shapes, const Box& domain, double h) : h_(h) {
+    lower_ = domain.min.head<Dim>();
+    std::size_t total = 1;
+    for (int a = 0; a < Dim; ++a) {
+      size_[a] = static_cast<long>(std::ceil((domain.max[a] - domain.min[a]) / h)) + 2;
+      total *= static_cast<std::size_t>(size_[a]);
+    }
+    phi_.assign(total, kFar);
+    for (const auto& shape : shapes) {
+      long lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+      for (int a = 0; a < Dim; ++a) {
+        lo[a] = std::max(0L, static_cast<long>(std::floor((shape.bounds.min[a] - lower_[a]) / h)));
+        hi[a] = std::min(size_[a] - 1, static_cast<long>(std::ceil((shape.bounds.max[a] - lower_[a]) / h)));
+      }
+      tbb::parallel_for(lo[Dim - 1], hi[Dim - 1] + 1, [&](long top) {
+        long idx[3] = {0, 0, 0};
+        idx[Dim - 1] = top;
+        const long zLo = Dim == 3 ? lo[1] : 0, zHi = Dim == 3 ? hi[1] : 0;
+        for (long m = zLo; m <= zHi; ++m) {
+          if (Dim == 3) idx[1] = m;
+          for (idx[0] = lo[0]; idx[0] <= hi[0]; ++idx[0]) {
+            Eigen::Vector3d p = Eigen::Vector3d::Zero();
+            for (int a = 0; a < Dim; ++a) p[a] = lower_[a] + idx[a] * h;
+            float& v = phi_[flat(idx)];
+            v = std::min(v, static_cast<float>(shape.distance(p)));
+          }
+        }
+      });
+    }
+  }
+  bool empty() const { return phi_.empty(); }
+
+  /// Signed distance at x (m); kFar outside the grid.
+  double value(const Vec& x) const {
+    long base[3] = {0, 0, 0};
+    double f[3] = {0, 0, 0};
+    for (int a = 0; a < Dim; ++a) {
+      const double c = (x[a] - lower_[a]) / h_;
+      base[a] = static_cast<long>(std::floor(c));
+      if (base[a] < 0 || base[a] + 1 >= size_[a]) return kFar;
+      f[a] = c - static_cast<double>(base[a]);
+    }
+    double sum = 0.0;
+    for (int corner = 0; corner < (1 << Dim); ++corner) {
+      long idx[3] = {0, 0, 0};
+      double w = 1.0;
+      for (int a = 0; a < Dim; ++a) {
+        const int bit = (corner >> a) & 1;
+        idx[a] = base[a] + bit;
+        w *= bit ? f[a] : 1.0 - f[a];
+      }
+      sum += w * phi_[flat(idx)];
+    }
+    return sum;
+  }
+  /// Outward unit normal at x (gradient of the distance), zero where it is flat.
+  Vec normal(const Vec& x) const {
+    Vec g;
+    for (int a = 0; a < Dim; ++a) {
+      Vec d = Vec::Zero();
+      d[a] = 0.5 * h_;
+      g[a] = value(x + d) - value(x - d);
+    }
+    const double n = g.norm();
+    return n > 0 ? Vec(g / n) : Vec(Vec::Zero());
+  }
+
+  static constexpr float kFar = 1e30f;
+
+ private:
+  std::size_t flat(const long* idx) const {
+    std::size_t k = 0;
+    for (int a = Dim - 1; a >= 0; --a) k = k * static_cast<std::size_t>(size_[a]) + static_cast<std::size_t>(idx[a]);
+    return k;
+  }
+  Vec lower_ = Vec::Zero();
+  double h_ = 1.0;
+  long size_[3] = {1, 1, 1};
+  std::vector<float> phi_;
+};
+
 template <int Dim>
 class MpsSimulation final : public Simulation {
  public:
@@ -70,7 +160,7 @@ class MpsSimulation final : public Simulation {
   using Mat = Eigen::Matrix<double, Dim, Dim>;
   using Ops = Operators<Dim>;
 
-  explicit MpsSimulation(const Scene& scene);
+  MpsSimulation(const Scene& scene, const std::vector<SolidShape>& solids);
 
   StepReport step(double limit) override;
   double time() const override { return time_; }
@@ -82,7 +172,16 @@ class MpsSimulation final : public Simulation {
   const Scene& scene() const override { return scene_; }
 
  private:
-  void generateParticles();
+  void generateParticles(const std::vector<SolidShape>& solids);
+  /// Outflows remove the fluid inside them, inflows emit the layers that are due (before a step).
+  void applyOpenBoundaries(StepReport& report);
+  /// Which fluid particles the active inflows drive this step (after the sort).
+  void markDriven();
+  /// Removes the particles whose `keep` is 0 from every per-particle array.
+  void compact(const std::vector<std::uint8_t>& keep);
+  void appendParticle(const Vec& x, const Vec& v, ParticleType t);
+  bool inflowActive(const Inflow& in) const { return time_ >= in.start - 1e-12 && time_ < in.end; }
+  Vec drivenVelocity(std::size_t i) const { return scene_.inflows[driven_[i] - 1].velocity.template head<Dim>(); }
   double chooseTimeStep() const;
   void sortAndListNeighbours(double dt);
   void predict(double dt);
@@ -93,6 +192,19 @@ class MpsSimulation final : public Simulation {
   void solve(StepReport& report);
   void correct(double dt);
   void checkState() const;
+  /// A fluid particle closer to a mesh's surface than the solid margin (a thin, fast sheet can pass
+  /// between wall particles, which only repel through pressure and collision) is put back on the margin
+  /// and loses its velocity into the solid.
+  void keepOutOfSolids(std::size_t i) {
+    const double margin = kSolidMargin * l0_;
+    const double phi = solidField_.value(x_[i]);
+    if (phi >= margin) return;
+    const Vec n = solidField_.normal(x_[i]);
+    if (n.isZero()) return;
+    x_[i] += (margin - phi) * n;
+    const double into = v_[i].dot(n);
+    if (into < 0) v_[i] -= (1.0 + scene_.restitution) * into * n;
+  }
   NeighbourRange neighbours(std::size_t i) const { return nb_.of(i); }
   /// Collects the pairs of every fluid and wall particle at `positions` (within the larger radius).
   void collectPairs(const std::vector<Vec>& positions);
@@ -110,6 +222,10 @@ class MpsSimulation final : public Simulation {
   /// matrix: its inverse would amplify noise (seen as spray shot out of tank corners in 3D); the
   /// uncorrected gradient is used there.
   static constexpr double kMinCorrectionDeterminant = 0.3;
+  /// Lattice sites closer than this (in l0) outside a mesh's surface are solid: the tank's convention
+  /// (wall centres l0/2 behind the surface, water l0/2 in front) for surfaces between sites, and a layer
+  /// for thin parts.
+  static constexpr double kSolidMargin = 0.25;
 
   Scene scene_;
   double l0_;
@@ -129,6 +245,11 @@ class MpsSimulation final : public Simulation {
   std::vector<ParticleType> type_;
   std::vector<std::uint32_t> id_;
   std::vector<std::uint8_t> surface_;
+  std::vector<std::uint8_t> driven_;  // 1 + index of the inflow moving the particle this step, or 0
+  std::vector<double> inflowTravel_;  // per inflow: distance its newest layer has moved, m
+  std::uint32_t nextId_ = 0;
+  SolidField<Dim> solidField_;  // the meshes' distance, when the scene has meshes
+  Eigen::Vector3d latticeOrigin_ = Eigen::Vector3d::Zero();
 
   // Work arrays of one step.
   std::vector<Vec> xStar_, vStar_, dv_;
@@ -150,7 +271,12 @@ class MpsSimulation final : public Simulation {
 };
 
 template <int Dim>
-MpsSimulation<Dim>::MpsSimulation(const Scene& scene) : scene_(scene), l0_(scene.l0) {
+MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidShape>& solids)
+    : scene_(scene), l0_(scene.l0) {
+  if (solids.size() != scene.meshes.size())
+    throw std::invalid_argument("Simulation::create: the scene has " + std::to_string(scene.meshes.size()) +
+                                " meshes but " + std::to_string(solids.size()) +
+                                " solid shapes were given (build them with app::sceneSolids)");
   reGrad_ = scene.reGradient * l0_;
   reLap_ = scene.reLaplacian * l0_;
   reMax_ = std::max(reGrad_, reLap_);
@@ -164,13 +290,19 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene) : scene_(scene), l0_(scene
   grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - margin, domainMax_ + margin,
                                                0.5 * (reMax_ + 0.5 * l0_));
   solver_ = makePressureSolver(scene.solver, scene.tolerance, scene.maxIterations);
-  generateParticles();
+  inflowTravel_.assign(scene.inflows.size(), l0_);  // the first layer is due when an inflow starts
+  generateParticles(solids);
+  if (!solids.empty()) solidField_ = SolidField<Dim>(solids, scene.domain, 0.5 * l0_);
 }
 
 template <int Dim>
-void MpsSimulation<Dim>::generateParticles() {
-  // Lattice x = origin + (i + 1/2) l0, anchored at the tank's inner corner (or the first fluid box).
-  const Eigen::Vector3d origin = scene_.tank ? scene_.tank->inner.min : scene_.fluid.front().box.min;
+void MpsSimulation<Dim>::generateParticles(const std::vector<SolidShape>& solids) {
+  // Lattice x = origin + (i + 1/2) l0, anchored at the tank's inner corner (or the first fluid box, or the
+  // domain's corner).
+  latticeOrigin_ = scene_.tank           ? scene_.tank->inner.min
+                   : !scene_.fluid.empty() ? scene_.fluid.front().box.min
+                                           : scene_.domain.min;
+  const Eigen::Vector3d origin = latticeOrigin_;
   using Key = std::tuple<long, long, long>;
   auto latticeRange = [&](const Box& b, int axis, double grow) {
     const long lo = static_cast<long>(std::floor((b.min[axis] - grow - origin[axis]) / l0_)) - 1;
@@ -194,10 +326,16 @@ void MpsSimulation<Dim>::generateParticles() {
     return true;
   };
 
+  // Inside a solid mesh or within l0/4 of it: a solid site (see below), never water.
+  auto inSolid = [&](const Eigen::Vector3d& p) {
+    for (const auto& s : solids)
+      if (inside(s.bounds, p) && s.distance(p) < kSolidMargin * l0_) return true;
+    return false;
+  };
   std::vector<Vec> fx, fv;
   for (const auto& f : scene_.fluid)
     forLattice(f.box, 0.0, [&](const Key&, const Eigen::Vector3d& p) {
-      if (inside(f.box, p)) {
+      if (inside(f.box, p) && !inSolid(p)) {
         fx.push_back(p.head<Dim>());
         fv.push_back(f.velocity.head<Dim>());
       }
@@ -254,6 +392,31 @@ void MpsSimulation<Dim>::generateParticles() {
         addSolid(key, p, ParticleType::Dummy);
     });
 
+  // Meshes: sites inside or within l0/4 of the surface are solid (so a part at least l0/2 thick keeps a
+  // layer), the first wall_layers layers of l0 walls, then dummies; deeper sites are not needed, nor
+  // sites outside the domain (a room's walls above the water's reach).
+  for (const auto& shape : solids)
+    forLattice(shape.bounds, 0.0, [&](const Key& key, const Eigen::Vector3d& p) {
+      if (!inside(shape.bounds, p) || !inside(scene_.domain, p)) return;
+      const double phi = shape.distance(p);
+      if (!(phi < kSolidMargin * l0_)) return;
+      const int layer = std::max(1, static_cast<int>(std::ceil((kSolidMargin * l0_ - phi) / l0_ - 1e-9)));
+      if (layer <= shape.wallLayers)
+        addSolid(key, p, ParticleType::Wall);
+      else if (layer <= shape.wallLayers + shape.dummyLayers)
+        addSolid(key, p, ParticleType::Dummy);
+    });
+  for (std::size_t k = 0; k < scene_.inflows.size(); ++k)
+    for (const auto& [key, s] : solid) {
+      Eigen::Vector3d p = Eigen::Vector3d::Zero();
+      p.head<Dim>() = s.second;
+      if (inside(scene_.inflows[k].zone, p))
+        throw InputError(scene_.file, "/inflow/" + std::to_string(k),
+                         "the inflow zone overlaps solid particles (a wall, obstacle or mesh) near (" +
+                             std::to_string(p.x()) + ", " + std::to_string(p.y()) + ", " + std::to_string(p.z()) +
+                             "); move it into the open");
+    }
+
   for (std::size_t i = 0; i < fx.size(); ++i) {
     x_.push_back(fx[i]);
     v_.push_back(fv[i]);
@@ -270,12 +433,112 @@ void MpsSimulation<Dim>::generateParticles() {
   for (ParticleType t : type_) ++counts_[static_cast<int>(t)];
   id_.resize(n);
   for (std::size_t i = 0; i < n; ++i) id_[i] = static_cast<std::uint32_t>(i);
+  nextId_ = static_cast<std::uint32_t>(n);
   p_.assign(n, 0.0);
   n_.assign(n, 0.0);
   rho_.assign(n, scene_.rho0);
   surface_.assign(n, 0);  // recomputed every step before use, so never permuted
   for (std::size_t i = 0; i < n; ++i)
     if (!grid_->contains(x_[i])) fail(i, "position", "initial particle outside the domain");
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::appendParticle(const Vec& x, const Vec& v, ParticleType t) {
+  x_.push_back(x);
+  v_.push_back(v);
+  p_.push_back(0.0);
+  n_.push_back(k_.n0Gradient);
+  rho_.push_back(scene_.rho0);
+  type_.push_back(t);
+  id_.push_back(nextId_++);
+  surface_.push_back(0);
+  ++counts_[static_cast<int>(t)];
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::compact(const std::vector<std::uint8_t>& keep) {
+  auto apply = [&](auto& v) {
+    std::size_t out = 0;
+    for (std::size_t i = 0; i < v.size(); ++i)
+      if (keep[i]) v[out++] = v[i];
+    v.resize(out);
+  };
+  for (std::size_t i = 0; i < keep.size(); ++i)
+    if (!keep[i]) --counts_[static_cast<int>(type_[i])];
+  apply(x_);
+  apply(v_);
+  apply(p_);
+  apply(n_);
+  apply(rho_);
+  apply(type_);
+  apply(id_);
+  apply(surface_);
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::applyOpenBoundaries(StepReport& report) {
+  auto insideBox = [](const Box& b, const Vec& x) {
+    for (int a = 0; a < Dim; ++a)
+      if (x[a] < b.min[a] || x[a] >= b.max[a]) return false;
+    return true;
+  };
+  if (!scene_.outflows.empty()) {
+    std::vector<std::uint8_t> keep(x_.size(), 1);
+    for (std::size_t i = 0; i < x_.size(); ++i)
+      if (type_[i] == ParticleType::Fluid)
+        for (const Box& b : scene_.outflows)
+          if (insideBox(b, x_[i])) {
+            keep[i] = 0;
+            ++report.removed;
+            break;
+          }
+    if (report.removed) compact(keep);
+  }
+  for (std::size_t k = 0; k < scene_.inflows.size(); ++k) {
+    const Inflow& in = scene_.inflows[k];
+    if (!inflowActive(in)) continue;
+    int axis = 0;
+    while (in.velocity[axis] == 0.0) ++axis;
+    const double sign = in.velocity[axis] > 0 ? 1.0 : -1.0;
+    const double face = sign > 0 ? in.zone.min[axis] : in.zone.max[axis];
+    const Vec u = in.velocity.head<Dim>();
+    // Lattice sites of the face (the scene's lattice across it).
+    long lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+    for (int a = 0; a < Dim; ++a) {
+      if (a == axis) continue;
+      lo[a] = static_cast<long>(std::ceil((in.zone.min[a] - latticeOrigin_[a]) / l0_ - 0.5));
+      hi[a] = static_cast<long>(std::ceil((in.zone.max[a] - latticeOrigin_[a]) / l0_ - 0.5)) - 1;
+    }
+    while (inflowTravel_[k] >= l0_ * (1.0 - 1e-9)) {
+      inflowTravel_[k] -= l0_;
+      // The layer due now has moved the leftover distance since it was due.
+      const double along = face + sign * (0.5 * l0_ + std::max(inflowTravel_[k], 0.0));
+      for (long j = lo[1]; j <= hi[1]; ++j)
+        for (long i = lo[0]; i <= hi[0]; ++i)
+          for (long m = lo[2]; m <= hi[2]; ++m) {
+            Vec x;
+            const long idx[3] = {i, j, m};
+            for (int a = 0; a < Dim; ++a) x[a] = a == axis ? along : latticeOrigin_[a] + (idx[a] + 0.5) * l0_;
+            appendParticle(x, u, ParticleType::Fluid);
+            ++report.emitted;
+          }
+    }
+  }
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::markDriven() {
+  driven_.assign(x_.size(), 0);
+  for (std::size_t k = 0; k < scene_.inflows.size(); ++k) {
+    const Inflow& in = scene_.inflows[k];
+    if (!inflowActive(in)) continue;
+    parallelFor(x_.size(), [&](std::size_t i) {
+      if (type_[i] != ParticleType::Fluid) return;
+      for (int a = 0; a < Dim; ++a)
+        if (x_[i][a] < in.zone.min[a] || x_[i][a] > in.zone.max[a]) return;
+      driven_[i] = static_cast<std::uint8_t>(k + 1);
+    });
+  }
 }
 
 template <int Dim>
@@ -341,6 +604,11 @@ void MpsSimulation<Dim>::predict(double dt) {
       vStar_[i] = v_[i];
       return;
     }
+    if (driven_[i]) {  // inside an inflow zone: moved at the inflow's velocity
+      vStar_[i] = drivenVelocity(i);
+      xStar_[i] = x_[i] + dt * vStar_[i];
+      return;
+    }
     Vec acc = gravity_;
     if (nu > 0)
       acc += nu *
@@ -359,7 +627,7 @@ void MpsSimulation<Dim>::collide(double dt) {
   const double e = scene_.restitution;
   dv_.assign(x_.size(), Vec::Zero());
   parallelFor(x_.size(), [&](std::size_t i) {
-    if (type_[i] != ParticleType::Fluid) return;
+    if (type_[i] != ParticleType::Fluid || driven_[i]) return;
     Vec dv = Vec::Zero();
     for (std::uint32_t j : neighbours(i)) {
       const Vec r = xStar_[j] - xStar_[i];
@@ -368,7 +636,7 @@ void MpsSimulation<Dim>::collide(double dt) {
       const Vec unit = r / std::sqrt(r2);
       const double approach = (vStar_[i] - vStar_[j]).dot(unit);
       if (approach <= 0.0) continue;
-      const double share = type_[j] == ParticleType::Fluid ? 0.5 : 1.0;
+      const double share = type_[j] == ParticleType::Fluid && !driven_[j] ? 0.5 : 1.0;
       dv -= share * (1.0 + e) * approach * unit;
     }
     dv_[i] = dv;
@@ -569,7 +837,7 @@ void MpsSimulation<Dim>::correct(double dt) {
   const bool corrected = scene_.gradient == GradientScheme::Corrected;
   dv_.assign(x_.size(), Vec::Zero());
   parallelFor(x_.size(), [&](std::size_t i) {
-    if (type_[i] != ParticleType::Fluid) {
+    if (type_[i] != ParticleType::Fluid || driven_[i]) {
       x_[i] = xStar_[i];
       v_[i] = vStar_[i];
       return;
@@ -599,9 +867,10 @@ void MpsSimulation<Dim>::correct(double dt) {
     });
   }
   parallelFor(x_.size(), [&](std::size_t i) {
-    if (type_[i] != ParticleType::Fluid) return;
+    if (type_[i] != ParticleType::Fluid || driven_[i]) return;
     v_[i] = vStar_[i] + dv_[i];
     x_[i] = xStar_[i] + dt * dv_[i];
+    if (!solidField_.empty()) keepOutOfSolids(i);
   });
 }
 
@@ -624,10 +893,12 @@ void MpsSimulation<Dim>::checkState() const {
 template <int Dim>
 StepReport MpsSimulation<Dim>::step(double limit) {
   StepReport report;
+  applyOpenBoundaries(report);
   double dt = chooseTimeStep();
   if (limit < std::numeric_limits<double>::infinity())
     dt = limit / std::max(1.0, std::ceil(limit / dt - 1e-6));
   sortAndListNeighbours(dt);
+  markDriven();
   predict(dt);
   collide(dt);
   {
@@ -647,6 +918,8 @@ StepReport MpsSimulation<Dim>::step(double limit) {
   solve(report);
   correct(dt);
   checkState();
+  for (std::size_t k = 0; k < scene_.inflows.size(); ++k)
+    if (inflowActive(scene_.inflows[k])) inflowTravel_[k] += scene_.inflows[k].velocity.norm() * dt;
   time_ += dt;
   ++step_;
   report.step = step_;
@@ -673,8 +946,12 @@ Snapshot MpsSimulation<Dim>::snapshot() const {
   pressure.resize(n);
   density.resize(n);
   surface.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t k = id_[i];
+  // Particle-id order (ids grow as inflows add particles; outflows leave gaps).
+  std::vector<std::uint32_t> byId(n);
+  for (std::size_t i = 0; i < n; ++i) byId[i] = static_cast<std::uint32_t>(i);
+  std::sort(byId.begin(), byId.end(), [&](std::uint32_t a, std::uint32_t b) { return id_[a] < id_[b]; });
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = byId[k];
     s.positions[k].head<Dim>() = x_[i].template cast<float>();
     s.velocities[k].head<Dim>() = v_[i].template cast<float>();
     s.types[k] = type_[i];
@@ -707,9 +984,9 @@ Diagnostics MpsSimulation<Dim>::diagnostics() const {
 
 }  // namespace
 
-std::unique_ptr<Simulation> Simulation::create(const Scene& scene) {
-  if (scene.dimension == 2) return std::make_unique<MpsSimulation<2>>(scene);
-  if (scene.dimension == 3) return std::make_unique<MpsSimulation<3>>(scene);
+std::unique_ptr<Simulation> Simulation::create(const Scene& scene, const std::vector<SolidShape>& solids) {
+  if (scene.dimension == 2) return std::make_unique<MpsSimulation<2>>(scene, solids);
+  if (scene.dimension == 3) return std::make_unique<MpsSimulation<3>>(scene, solids);
   throw std::invalid_argument("Simulation::create: dimension must be 2 or 3");
 }
 

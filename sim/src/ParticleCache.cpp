@@ -15,7 +15,8 @@ namespace {
 
 constexpr char kMagic[8] = {'M', 'P', 'S', 'C', 'A', 'C', 'H', 'E'};
 constexpr char kFrameTag[4] = {'F', 'R', 'M', 'E'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;
+constexpr std::size_t kFrameBytesPerParticle = 7 * sizeof(float) + 1;  ///< version 2: floats and the type
 constexpr std::size_t kFrameHeaderBytes = 4 + 4 + 8 + 8 + 4 + 4 + 4;
 
 template <class T>
@@ -79,17 +80,18 @@ ParticleCacheWriter::ParticleCacheWriter(const std::string& path, const CacheHea
 }
 
 void ParticleCacheWriter::add(const Snapshot& s, const std::string& extra) {
-  if (s.size() != particles_)
-    throw std::invalid_argument("cache frame with " + std::to_string(s.size()) + " particles, the cache has " +
-                                std::to_string(particles_));
+  // Version 2: the particle count may change from frame to frame (inflows, outflows); each frame keeps
+  // its types after the floats.
+  const std::size_t n = s.size();
   std::string raw;
-  raw.reserve(particles_ * 7 * sizeof(float));
+  raw.reserve(n * kFrameBytesPerParticle);
   for (const auto& p : s.positions) raw.append(reinterpret_cast<const char*>(p.data()), 3 * sizeof(float));
   for (const auto& v : s.velocities) raw.append(reinterpret_cast<const char*>(v.data()), 3 * sizeof(float));
   const auto it = s.fields.find("pressure");
-  const std::vector<float> zeros(particles_, 0.0f);
+  const std::vector<float> zeros(n, 0.0f);
   const std::vector<float>& p = it != s.fields.end() ? it->second : zeros;
-  raw.append(reinterpret_cast<const char*>(p.data()), particles_ * sizeof(float));
+  raw.append(reinterpret_cast<const char*>(p.data()), n * sizeof(float));
+  for (const ParticleType t : s.types) raw.push_back(static_cast<char>(t));
   const std::string packed = deflate(raw);
   const std::string blob = extra.empty() ? std::string() : deflate(extra);
   std::string h(kFrameTag, 4);
@@ -128,9 +130,9 @@ ParticleCacheReader::ParticleCacheReader(const std::string& path) : path_(path) 
   std::string head;
   if (!readAt(0, 16, head) || std::memcmp(head.data(), kMagic, 8) != 0)
     throw InputError(path, "", "not an mpscave particle cache (no MPSCACHE header)");
-  if (get<std::uint32_t>(head.data() + 8) != kVersion)
-    throw InputError(path, "", "cache version " + std::to_string(get<std::uint32_t>(head.data() + 8)) +
-                                   "; this mpscave reads version 1");
+  version_ = get<std::uint32_t>(head.data() + 8);
+  if (version_ != 1 && version_ != kVersion)
+    throw InputError(path, "", "cache version " + std::to_string(version_) + "; this mpscave reads versions 1 and 2");
   const std::uint32_t jsonBytes = get<std::uint32_t>(head.data() + 12);
   std::string text;
   if (!readAt(16, jsonBytes, text)) throw InputError(path, "", "truncated in its header");
@@ -173,7 +175,7 @@ ParticleCacheReader::ParticleCacheReader(const std::string& path) : path_(path) 
     e.packed = get<std::uint32_t>(frameHead.data() + 28);
     const std::uint32_t check = get<std::uint32_t>(frameHead.data() + 32);
     e.offset = at + kFrameHeaderBytes;
-    if (e.raw != particles * 7 * sizeof(float)) {
+    if (version_ == 1 ? e.raw != particles * 7 * sizeof(float) : e.raw % kFrameBytesPerParticle != 0) {
       problem_ = "frame " + std::to_string(k) + " is damaged: wrong size" + where;
       break;
     }
@@ -218,12 +220,20 @@ CacheFrame ParticleCacheReader::read(std::size_t frame) const {
     throw InputError(path_, "frame " + std::to_string(frame), "cannot be decompressed");
   CacheFrame f;
   Snapshot& s = f.snapshot;
-  const std::size_t n = header_.types.size();
+  const std::size_t n = version_ == 1 ? header_.types.size() : e.raw / kFrameBytesPerParticle;
   s.dimension = header_.dimension;
   s.l0 = header_.l0;
   s.time = e.time;
   s.step = e.step;
   s.types = header_.types;
+  if (version_ != 1) {
+    s.types.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto t = static_cast<unsigned char>(raw[n * 7 * sizeof(float) + i]);
+      if (t > 2) throw InputError(path_, "frame " + std::to_string(frame), "damaged particle types");
+      s.types[i] = static_cast<ParticleType>(t);
+    }
+  }
   s.positions.resize(n);
   s.velocities.resize(n);
   const char* p = raw.data();

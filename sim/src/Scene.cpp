@@ -69,8 +69,12 @@ const std::vector<Section>& schema() {
            {"surface", Kind::Object, "", "{}", "Section: free-surface detection (see /surface)."},
            {"collision", Kind::Object, "", "{}", "Section: collision model (see /collision)."},
            {"tank", Kind::Object, "", "null", "Section: the tank (see /tank)."},
-           {"fluid", Kind::Array, "", nullptr, "Array of fluid boxes (see /fluid/*)."},
+           {"fluid", Kind::Array, "", "[]",
+            "Array of fluid boxes (see /fluid/*); a scene needs fluid boxes, an inflow, or both."},
            {"obstacles", Kind::Array, "", "[]", "Array of solid boxes (see /obstacles/*)."},
+           {"inflow", Kind::Array, "", "[]", "Array of inflow boundaries (see /inflow/*)."},
+           {"outflow", Kind::Array, "", "[]", "Array of outflow boxes (see /outflow/*)."},
+           {"meshes", Kind::Array, "", "[]", "Array of solid meshes, 3D (see /meshes/*)."},
            {"domain", Kind::Object, "", "null", "Section: simulation domain (see /domain)."},
            {"water_surface", Kind::Object, "", "{}",
             "Section: how the water surface is built from the particles for display (see /water_surface)."},
@@ -251,9 +255,49 @@ const std::vector<Section>& schema() {
            {"min", Kind::Vector, "m", nullptr, "Lower corner."},
            {"max", Kind::Vector, "m", nullptr, "Upper corner."},
        }},
+      {"/inflow/*",
+       "Water entering through a face: the upstream face of the zone (the one the velocity points away "
+       "from) emits a layer of particles on the l0 lattice each time the last layer has moved l0, and "
+       "particles inside the zone move at the given velocity. Flow rate = face area x speed; the water of "
+       "the reservoir behind it is not simulated.",
+       {
+           {"min", Kind::Vector, "m", nullptr, "Lower corner of the zone."},
+           {"max", Kind::Vector, "m", nullptr, "Upper corner of the zone."},
+           {"velocity", Kind::Vector, "m/s", nullptr, "Velocity of the entering water, along one axis."},
+           {"start", Kind::Number, "s", "0", "When the inflow starts.", 0, kInf},
+           {"end", Kind::Number, "s", "null", "When it stops (null: never).", 0, kInf, true},
+       }},
+      {"/outflow/*",
+       "Water leaving: fluid particles whose centre enters this box are removed.",
+       {
+           {"min", Kind::Vector, "m", nullptr, "Lower corner."},
+           {"max", Kind::Vector, "m", nullptr, "Upper corner."},
+       }},
+      {"/meshes/*",
+       "A solid from a mesh file (OBJ, glTF, PLY, STL), 3D only: drawn, and turned into wall particles "
+       "within l0/4 of its surface and inside it, dummy particles deeper (from its signed distance, an "
+       "OpenVDB level set sampled on the particle lattice). Closed meshes only.",
+       {
+           {"file", Kind::Text, "", nullptr, "Mesh file, relative to the scene file's folder."},
+           {"name", Kind::Text, "", "\"\"", "Name (default: the file's stem)."},
+           {"scale", Kind::Number, "", "1", "File units to metres.", 0, kInf, true},
+           {"up",
+            Kind::Word,
+            "",
+            "\"z\"",
+            "The file's up axis; the scene's is z.",
+            -kInf,
+            kInf,
+            false,
+            {"y", "z"}},
+           {"translate", Kind::Vector, "m", "null", "Offset after scaling (default 0)."},
+           {"colour", Kind::Vector, "", "null", "Linear albedo for display, 0..1 (default 0.7 grey)."},
+           {"wall_layers", Kind::Integer, "", "2", "Layers of wall particles.", 1, 4},
+           {"dummy_layers", Kind::Integer, "", "1", "Layers of dummy particles behind them.", 0, 6},
+       }},
       {"/domain",
        "Particles leaving this box stop the run. Default: the tank and obstacles with their walls, plus the "
-       "tank's height again above an open top.",
+       "tank's height again above an open top. Required with meshes or without fluid boxes.",
        {
            {"min", Kind::Vector, "m", nullptr, "Lower corner."},
            {"max", Kind::Vector, "m", nullptr, "Upper corner."},
@@ -587,30 +631,83 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
                            " l0) so that wall particles see full number density");
     s.tank = t;
   }
-  {
-    if (!root.contains("fluid")) throw InputError(file, "/fluid", "missing required array of fluid boxes");
-    const json& fluids = root.at("fluid");
-    if (!fluids.is_array() || fluids.empty())
-      throw InputError(file, "/fluid", "expected a non-empty array of fluid boxes, got " + typeName(fluids));
-    for (std::size_t i = 0; i < fluids.size(); ++i) {
-      const std::string ptr = "/fluid/" + std::to_string(i);
-      const SectionReader r(fluids[i], ptr, section("/fluid/*"), file, dim);
-      FluidBox f;
-      f.box = readBox(r, file, dim);
-      if (auto v = r.vector("velocity")) f.velocity = *v;
-      s.fluid.push_back(f);
+  auto forEach = [&](const char* key, const char* sectionName, auto&& f) {
+    const json& items = top.has(key) ? top.raw(key) : json::array();
+    if (!items.is_array())
+      throw InputError(file, std::string("/") + key, "expected an array, got " + typeName(items));
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      const std::string ptr = std::string("/") + key + "/" + std::to_string(i);
+      f(SectionReader(items[i], ptr, section(sectionName), file, dim), ptr);
     }
-  }
+  };
+  forEach("fluid", "/fluid/*", [&](const SectionReader& r, const std::string&) {
+    FluidBox f;
+    f.box = readBox(r, file, dim);
+    if (auto v = r.vector("velocity")) f.velocity = *v;
+    s.fluid.push_back(f);
+  });
+  forEach("inflow", "/inflow/*", [&](const SectionReader& r, const std::string& ptr) {
+    Inflow in;
+    in.zone = readBox(r, file, dim);
+    in.velocity = r.requiredVector("velocity");
+    int axes = 0;
+    for (int a = 0; a < dim; ++a) axes += in.velocity[a] != 0.0;
+    if (axes != 1)
+      throw InputError(file, ptr + "/velocity", "expected a velocity along exactly one axis (normal to the face)");
+    in.start = r.number("start");
+    if (auto e = r.optionalNumber("end")) in.end = *e;
+    if (!(in.end > in.start)) throw InputError(file, ptr + "/end", "expected end > start");
+    const int axis = [&] { int a = 0; while (in.velocity[a] == 0.0) ++a; return a; }();
+    if (in.zone.max[axis] - in.zone.min[axis] < s.l0)
+      throw InputError(file, ptr, "the zone must be at least l0 long along the velocity");
+    for (int a = 0; a < dim; ++a)
+      if (a != axis && in.zone.max[a] - in.zone.min[a] < s.l0)
+        throw InputError(file, ptr, "the inflow face is narrower than one particle spacing l0");
+    s.inflows.push_back(in);
+  });
+  forEach("outflow", "/outflow/*",
+          [&](const SectionReader& r, const std::string&) { s.outflows.push_back(readBox(r, file, dim)); });
   {
-    const json& obstacles = top.has("obstacles") ? top.raw("obstacles") : json::array();
-    if (!obstacles.is_array())
-      throw InputError(file, "/obstacles", "expected an array of boxes, got " + typeName(obstacles));
-    for (std::size_t i = 0; i < obstacles.size(); ++i) {
-      const SectionReader r(obstacles[i], "/obstacles/" + std::to_string(i), section("/obstacles/*"), file,
-                            dim);
-      s.obstacles.push_back(readBox(r, file, dim));
-    }
+    const std::string folder = [&] {
+      const auto slash = file.find_last_of('/');
+      return slash == std::string::npos ? std::string() : file.substr(0, slash + 1);
+    }();
+    const json& meshes = top.has("meshes") ? top.raw("meshes") : json::array();
+    if (dim == 2 && meshes.is_array() && !meshes.empty())
+      throw InputError(file, "/meshes", "solid meshes need a 3D scene; 2D scenes use /obstacles");
+    forEach("meshes", "/meshes/*", [&](const SectionReader& r, const std::string& ptr) {
+      SolidMesh m;
+      const std::string name = r.text("file");
+      if (name.empty()) throw InputError(file, ptr + "/file", "expected a file name");
+      m.file = name[0] == '/' ? name : folder + name;
+      if (!std::ifstream(m.file)) throw InputError(file, ptr + "/file", "cannot open mesh file " + m.file);
+      m.name = r.text("name");
+      if (m.name.empty()) {
+        const auto slash = name.find_last_of('/');
+        m.name = name.substr(slash == std::string::npos ? 0 : slash + 1);
+        m.name = m.name.substr(0, m.name.find_last_of('.'));
+      }
+      m.scale = r.number("scale");
+      m.fileUpY = r.word("up") == "y";
+      if (auto t = r.vector("translate")) m.translation = *t;
+      if (auto c = r.vector("colour")) {
+        if (c->minCoeff() < 0 || c->maxCoeff() > 1)
+          throw InputError(file, ptr + "/colour", "expected three numbers from 0 to 1");
+        m.colour = *c;
+      }
+      m.wallLayers = r.integer("wall_layers");
+      m.dummyLayers = r.integer("dummy_layers");
+      if ((m.wallLayers + m.dummyLayers) * 1.0 < s.reLaplacian)
+        throw InputError(file, ptr + "/dummy_layers",
+                         "wall_layers + dummy_layers must reach the Laplacian radius (" +
+                             std::to_string(s.reLaplacian) + " l0)");
+      s.meshes.push_back(m);
+    });
   }
+  if (s.fluid.empty() && s.inflows.empty())
+    throw InputError(file, "/fluid", "the scene has no water: give fluid boxes or an inflow");
+  forEach("obstacles", "/obstacles/*",
+          [&](const SectionReader& r, const std::string&) { s.obstacles.push_back(readBox(r, file, dim)); });
 
   // Geometry checks: fluid inside the tank, not overlapping obstacles or other fluid.
   const double eps = 1e-9 * s.l0;
@@ -632,6 +729,9 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
   if (top.has("domain")) {
     const SectionReader r(top.raw("domain"), "/domain", section("/domain"), file, dim);
     s.domain = readBox(r, file, dim);
+  } else if (s.fluid.empty() || !s.meshes.empty()) {
+    throw InputError(file, "/domain",
+                     "missing required section: a scene with meshes or without fluid boxes gives its domain");
   } else {
     Box d = s.fluid.front().box;
     auto grow = [&](const Box& b, double margin) {
@@ -661,6 +761,9 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
   for (std::size_t i = 0; i < s.fluid.size(); ++i)
     if (!contains(s.domain, s.fluid[i].box, dim, eps))
       throw InputError(file, "/fluid/" + std::to_string(i), "fluid box lies outside /domain");
+  for (std::size_t i = 0; i < s.inflows.size(); ++i)
+    if (!contains(s.domain, s.inflows[i].zone, dim, eps))
+      throw InputError(file, "/inflow/" + std::to_string(i), "inflow zone lies outside /domain");
   return s;
 }
 

@@ -12,7 +12,8 @@ add_executable(mpscave_sim_tests
   DamBreak3dTest.cpp
   FailureTest.cpp
   ParticleOutputTest.cpp
-  ParticleSetupTest.cpp)
+  ParticleSetupTest.cpp
+  OpenBoundaryTest.cpp)
 target_link_libraries(mpscave_sim_tests PRIVATE mpscave_sim mpscave_warnings GTest::gtest_main TBB::tbb)
 target_compile_definitions(mpscave_sim_tests PRIVATE MPSCAVE_SHARED_DATA="${MPSCAVE_SHARED_DATA}"
                                                      MPSCAVE_ASSETS="${MPSCAVE_ASSETS}")

@@ -4,9 +4,10 @@
 // are made, so an interrupted bake keeps every frame written; a reader reports a truncated or damaged
 // file and still gives the frames before the damage.
 //
-// Layout (little-endian): "MPSCACHE", u32 version (1), u32 header bytes, header JSON; then per frame
-// "FRME", u32 index, f64 time, i64 step, u32 raw bytes, u32 packed bytes, u32 CRC-32 of the packed bytes,
-// packed bytes (zlib of float32 positions [3N], velocities [3N], pressure [N]), u32 extra bytes, extra
+// Layout (little-endian): "MPSCACHE", u32 version (2), u32 header bytes, header JSON, the first frame's
+// particle types; then per frame "FRME", u32 index, f64 time, i64 step, u32 raw bytes, u32 packed bytes,
+// u32 CRC-32 of the packed bytes, packed bytes (zlib of float32 positions [3N], velocities [3N], pressure
+// [N], u8 types [N]; N may change from frame to frame; version 1 had no types and one N), u32 extra bytes, extra
 // (a blob the caller stores with the frame, e.g. a surface mesh; zlib, CRC-32 covered by the frame's).
 
 #include <cstdint>
@@ -22,7 +23,7 @@ namespace mpscave::sim {
 struct CacheHeader {
   int dimension = 2;
   double l0 = 0.0;
-  std::vector<ParticleType> types;  ///< per particle, constant over the run
+  std::vector<ParticleType> types;  ///< per particle at the start (frames carry their own)
   std::string metadata = "{}";      ///< JSON the caller keeps with the cache (scene, viewer, surface settings)
 };
 
@@ -30,7 +31,7 @@ class ParticleCacheWriter {
  public:
   /// Creates (truncates) the file and writes the header. Throws std::runtime_error naming the file.
   ParticleCacheWriter(const std::string& path, const CacheHeader& header);
-  /// Appends one frame (the snapshot's particles in the header's order) and an optional blob, flushed.
+  /// Appends one frame (the snapshot's particles, their number may change) and an optional blob, flushed.
   void add(const Snapshot& snapshot, const std::string& extra = {});
   std::size_t frames() const { return frames_; }
   std::uint64_t bytes() const { return bytes_; }
@@ -72,6 +73,7 @@ class ParticleCacheReader {
   CacheHeader header_;
   std::vector<Entry> index_;
   std::string problem_;
+  std::uint32_t version_ = 0;
 };
 
 }  // namespace mpscave::sim

@@ -3,6 +3,7 @@
 // JSON file (see docs/scene-format.md, generated from the one parameter table in SceneSchema.cpp).
 
 #include <Eigen/Core>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,6 +41,30 @@ struct Tank {
   std::vector<Side> open;
   int wallLayers = 2;   ///< particles whose pressure is solved
   int dummyLayers = 2;  ///< particles that only complete the number density
+};
+
+/// Water entering the scene: particles emitted in layers at the upstream face of `zone` and driven at
+/// `velocity` (along one axis, normal to that face) while inside it, so the flow rate is exactly the
+/// face's area times the speed. Instead of simulating the reservoir the water comes from.
+struct Inflow {
+  Box zone;
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  ///< m/s, along one axis
+  double start = 0.0;                                  ///< s
+  double end = std::numeric_limits<double>::infinity();  ///< s
+};
+
+/// A solid from a mesh file (3D): its signed distance, sampled on the particle lattice, gives wall particles
+/// within l0/4 of its surface and inside it, dummy particles deeper (app/ builds the distance through
+/// the render layer's mesh level set; the simulation only samples it).
+struct SolidMesh {
+  std::string name;
+  std::string file;  ///< resolved against the scene file's folder
+  double scale = 1.0;
+  bool fileUpY = false;  ///< the file's up axis is y (glTF, most OBJ exporters); the scene's is z
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();  ///< m, after scaling and rotation
+  Eigen::Vector3d colour{0.7, 0.7, 0.7};                  ///< linear albedo, for display
+  int wallLayers = 2;
+  int dummyLayers = 1;
 };
 
 /// How the render layer builds the water surface (the simulator does not read it). Lengths in l0 or metres;
@@ -103,6 +128,9 @@ struct Scene {
   std::optional<Tank> tank;
   std::vector<FluidBox> fluid;
   std::vector<Box> obstacles;
+  std::vector<Inflow> inflows;
+  std::vector<Box> outflows;  ///< fluid particles entering one are removed
+  std::vector<SolidMesh> meshes;
   Box domain;  ///< particles leaving it stop the run (default: around the tank and obstacles)
 
   WaterSurface waterSurface;

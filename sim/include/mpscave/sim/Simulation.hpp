@@ -4,6 +4,8 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
+#include <vector>
 #include <limits>
 #include <memory>
 #include <string>
@@ -24,6 +26,18 @@ struct StepReport {
   std::size_t surfaceParticles = 0;   ///< Dirichlet (P = 0) particles
   std::size_t isolatedParticles = 0;  ///< in clusters without a Dirichlet particle: set to P = 0, not solved
   bool neighbourListRebuilt = false;  ///< particles moved further than the list's skin and it was rebuilt
+  std::size_t emitted = 0;            ///< fluid particles added by inflows before this step
+  std::size_t removed = 0;            ///< fluid particles removed by outflows before this step
+};
+
+/// A solid given by its signed distance (m, negative inside), for the scene's meshes: the simulation
+/// samples it on the particle lattice within `bounds` (which must hold the solid and l0/2 around it).
+struct SolidShape {
+  std::string name;
+  Box bounds;
+  std::function<double(const Eigen::Vector3d&)> distance;
+  int wallLayers = 2;
+  int dummyLayers = 1;
 };
 
 /// Whole-state figures for the diagnostics file.
@@ -46,8 +60,9 @@ struct PhaseTimes {
 
 class Simulation {
  public:
-  /// Builds the particles of a validated scene. Dimension 2 or 3.
-  static std::unique_ptr<Simulation> create(const Scene& scene);
+  /// Builds the particles of a validated scene. Dimension 2 or 3. `solids` are the shapes of the scene's
+  /// meshes, one per mesh in order (app::sceneSolids builds them); std::invalid_argument if they are missing.
+  static std::unique_ptr<Simulation> create(const Scene& scene, const std::vector<SolidShape>& solids = {});
   virtual ~Simulation() = default;
 
   /// Advances one step of the scene's size, shortened (evenly over the steps left) so that the time
