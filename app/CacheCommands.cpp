@@ -5,10 +5,12 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 
 #include "Progress.hpp"
+#include "SceneGeometry.hpp"
 #include "SurfaceCommand.hpp"
 #include "mpscave/render/Surface.hpp"
 #include "mpscave/sim/Errors.hpp"
@@ -97,6 +99,14 @@ class CacheFrames final : public WaterFrames {
       const sim::Snapshot first = reader_.read(0).snapshot;
       for (const auto& p : first.positions) bounds_.extend(p);
     }
+    // The scene's meshes, when its file is still where the bake read it.
+    const std::string scene = meta.value("scene", std::string());
+    if (!scene.empty() && std::filesystem::exists(scene)) {
+      statics_ = loadSceneGeometry(sim::loadScene(scene)).statics;
+    } else if (!scene.empty()) {
+      std::fprintf(stderr, "warning: %s: the scene %s is gone; playing the water without its meshes\n",
+                   path.c_str(), scene.c_str());
+    }
   }
   const sim::ParticleCacheReader& reader() const { return reader_; }
   std::size_t count() const override { return reader_.frames(); }
@@ -104,6 +114,7 @@ class CacheFrames final : public WaterFrames {
   Eigen::AlignedBox3f bounds() const override { return bounds_; }
   bool planar() const override { return reader_.header().dimension == 2; }
   std::optional<sim::Viewer> viewer() const override { return viewer_; }
+  std::vector<render::SceneMesh> statics() const override { return statics_; }
   render::TriangleMesh mesh(std::size_t k) override {
     const sim::CacheFrame f = reader_.read(k);
     if (!f.extra.empty()) return decodeMesh(f.extra, path_, k);
@@ -116,6 +127,7 @@ class CacheFrames final : public WaterFrames {
   sim::ParticleCacheReader reader_;
   sim::WaterSurface section_;
   std::optional<sim::Viewer> viewer_;
+  std::vector<render::SceneMesh> statics_;
   Eigen::AlignedBox3f bounds_;
   std::unique_ptr<render::SurfaceReconstructor> reconstructor_;
 };
@@ -129,7 +141,7 @@ int runBakeCommand(const BakeOptions& o) {
   if (o.threads > 0)
     threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                     static_cast<std::size_t>(o.threads));
-  auto sim = sim::Simulation::create(scene);
+  auto sim = createSimulation(scene);
   const sim::Snapshot initial = sim->snapshot();
   const sim::WaterSurface& w = scene.waterSurface;
   json meta = {{"scene", o.scene},

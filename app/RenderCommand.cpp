@@ -374,6 +374,7 @@ int renderWaterFrames(const RenderOptions& o, WaterFrames& water, double speed) 
   c.planar = water.planar();
   c.box = water.bounds();
   c.viewer = water.viewer();
+  c.statics = water.statics();
   return renderThroughDisplay(c, o, &water, speed);
 }
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "mpscave/render/Renderer.hpp"
 #include "mpscave/render/TriangleMesh.hpp"
 #include "mpscave/sim/Scene.hpp"
 
@@ -54,6 +55,8 @@ class WaterFrames {
   virtual Eigen::AlignedBox3f bounds() const = 0;  ///< of everything (tank included): ground, default viewer
   virtual bool planar() const = 0;                 ///< 2D slab, y up
   virtual std::optional<sim::Viewer> viewer() const = 0;
+  /// Static meshes drawn with the water (furniture, buildings, the tank's floor).
+  virtual std::vector<render::SceneMesh> statics() const { return {}; }
   /// Called once the display is ready (context, shaders, windows), just before the first frame.
   virtual void start() {}
   /// Live sources (`mpscave run` in a window): frames come as they are made; the loop takes the newest.

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "SceneGeometry.hpp"
 #include "SurfaceCommand.hpp"
 #include "mpscave/render/Surface.hpp"
 #include "mpscave/sim/Errors.hpp"
@@ -35,12 +36,13 @@ struct Meshed {
 /// The simulation and surface threads, feeding the display loop as WaterFrames.
 class Pipeline final : public WaterFrames {
  public:
-  Pipeline(const sim::Scene& scene, bool lockStep, double interval, std::size_t frames)
+  Pipeline(const sim::Scene& scene, SceneGeometry geometry, bool lockStep, double interval, std::size_t frames)
       : scene_(scene), lockStep_(lockStep), interval_(interval), frames_(frames),
-        surface_(surfaceSettingsFor(scene.waterSurface)), sim_(sim::Simulation::create(scene)) {
+        surface_(surfaceSettingsFor(scene.waterSurface)), sim_(createSimulation(scene, geometry)),
+        statics_(std::move(geometry.statics)) {
     const sim::Snapshot s = sim_->snapshot();
     for (const auto& p : s.positions) bounds_.extend(p);
-    fluid_ = sim_->particleCount(sim::ParticleType::Fluid);  // before the threads: the simulation is theirs
+    fluid_ = maxFluid_ = sim_->particleCount(sim::ParticleType::Fluid);  // before the threads start
     end_ = scene.endTime;
   }
   ~Pipeline() override {
@@ -66,6 +68,7 @@ class Pipeline final : public WaterFrames {
   Eigen::AlignedBox3f bounds() const override { return bounds_; }
   bool planar() const override { return scene_.dimension == 2; }
   std::optional<sim::Viewer> viewer() const override { return scene_.viewer; }
+  std::vector<render::SceneMesh> statics() const override { return statics_; }
   bool live() const override { return !lockStep_; }
 
   /// Lock step: the mesh of frame k (waits for it).
@@ -110,7 +113,8 @@ class Pipeline final : public WaterFrames {
                         {"snapshots", published_},
                         {"skipped_snapshots", skipped_},
                         {"surface_ms", surfaces_ ? surfaceMs_ / static_cast<double>(surfaces_) : 0.0},
-                        {"fluid_particles", fluid_}};
+                        {"fluid_particles", fluid_},
+                        {"max_fluid_particles", maxFluid_}};
     return j.dump();
   }
 
@@ -136,6 +140,8 @@ class Pipeline final : public WaterFrames {
           std::lock_guard<std::mutex> lock(mutex_);
           ++steps_;
           simTime_ = sim_->time();
+          fluid_ = sim_->particleCount(sim::ParticleType::Fluid);  // inflows and outflows change it
+          maxFluid_ = std::max(maxFluid_, fluid_);
           if (stop_) return;
         }
         if (!lockStep_) {  // never ahead of the wall clock
@@ -218,9 +224,10 @@ class Pipeline final : public WaterFrames {
   const double interval_;
   const std::size_t frames_;
   double end_ = 0.0;
-  std::size_t fluid_ = 0;
+  std::size_t fluid_ = 0, maxFluid_ = 0;
   render::SurfaceReconstructor surface_;
   std::unique_ptr<sim::Simulation> sim_;
+  std::vector<render::SceneMesh> statics_;
   Eigen::AlignedBox3f bounds_;
   Clock::time_point start_;
 
@@ -257,7 +264,7 @@ int runRunCommand(const RunOptions& o) {
   const std::size_t inScene = static_cast<std::size_t>(scene.endTime / interval + 1e-9) + 1;  // t = 0 .. end
   const std::size_t frames = r.frames > 0 ? std::min(static_cast<std::size_t>(r.frames), inScene) : inScene;
   if (o.offscreen) r.frames = static_cast<int>(frames);
-  Pipeline pipeline(scene, o.offscreen, interval, frames);
+  Pipeline pipeline(scene, loadSceneGeometry(scene), o.offscreen, interval, frames);
   try {
     const int code = renderWaterFrames(r, pipeline, 1.0);
     pipeline.rethrowFailure();

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "Progress.hpp"
+#include "SceneGeometry.hpp"
 #include "SurfaceCommand.hpp"
 #include "mpscave/render/Surface.hpp"
 #include "mpscave/sim/Errors.hpp"
@@ -33,7 +34,7 @@ int runSimulateCommand(const SimulateOptions& options) {
   if (options.surface)
     surfaces.emplace(surfaceSettingsFor(scene.waterSurface));  // bad settings: before output
   if (surfaces) surfaces->settings().validate(scene.l0);
-  auto sim = Simulation::create(scene);
+  auto sim = createSimulation(scene);
   const double end = options.until >= 0 ? options.until : scene.endTime;
 
   OutputSeries series(options.out);

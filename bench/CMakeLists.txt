@@ -17,7 +17,7 @@ target_compile_definitions(mpscave_study PRIVATE MPSCAVE_ASSETS="${PROJECT_SOURC
                                                  MPSCAVE_SHARED_DATA="${MPSCAVE_SHARED_DATA_DIR}")
 
 # Which shipped scenes run live (simulated seconds per wall second, with a surface per frame).
-add_executable(mpscave_bench_scenes scenes_bench.cpp ${PROJECT_SOURCE_DIR}/app/SurfaceCommand.cpp)
+add_executable(mpscave_bench_scenes scenes_bench.cpp ${PROJECT_SOURCE_DIR}/app/SurfaceCommand.cpp ${PROJECT_SOURCE_DIR}/app/SceneGeometry.cpp)
 target_include_directories(mpscave_bench_scenes PRIVATE ${PROJECT_SOURCE_DIR}/app)
 target_link_libraries(mpscave_bench_scenes PRIVATE mpscave_render mpscave_sim mpscave_warnings TBB::tbb CLI11::CLI11)
 target_compile_definitions(mpscave_bench_scenes PRIVATE MPSCAVE_ASSETS="${PROJECT_SOURCE_DIR}/assets")

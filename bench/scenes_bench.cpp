@@ -2,7 +2,10 @@
 // fast it runs against real time: simulated seconds per wall second for the simulation alone and with a
 // water surface every frame (1/30 s), as `mpscave run` needs. >= 1 means the scene can run live.
 //
-//   mpscave_bench_scenes [--seconds 0.2] [--threads 2] [--fps 30] [--only NAME]
+// Scenes with inflows grow: `--from T` measures the window [T, T + seconds] (the scene is first run to T,
+// unmeasured) and the table gives the fluid particles at both ends of the window.
+//
+//   mpscave_bench_scenes [--seconds 0.2] [--from 0] [--threads 2] [--fps 30] [--only NAME]
 
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
@@ -13,6 +16,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "SceneGeometry.hpp"   // app/: the scene's meshes as solids
 #include "SurfaceCommand.hpp"  // app/: surfaceSettingsFor, the one mapping of /water_surface
 #include "mpscave/render/Surface.hpp"
 #include "mpscave/sim/Run.hpp"
@@ -24,13 +28,21 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-/// Simulated seconds per wall second over `seconds` of the scene, with or without a surface per frame.
-double factor(const sim::Scene& scene, double seconds, double fps, bool surface, double& surfaceMs) {
-  auto simulation = sim::Simulation::create(scene);
+struct Window {
+  double from = 0.0, until = 0.0;
+  std::size_t fluidFrom = 0, fluidUntil = 0;
+};
+
+/// Simulated seconds per wall second over the window, with or without a surface per frame.
+double factor(const sim::Scene& scene, const app::SceneGeometry& geometry, Window& w, double fps, bool surface,
+              double& surfaceMs) {
+  auto simulation = app::createSimulation(scene, geometry);
+  while (simulation->time() < w.from - 1e-12) simulation->step(w.from - simulation->time());
+  w.fluidFrom = simulation->particleCount(sim::ParticleType::Fluid);
   render::SurfaceReconstructor reconstructor(app::surfaceSettingsFor(scene.waterSurface));
-  const double until = std::min(seconds, scene.endTime);
+  const double until = w.until;
   const auto start = Clock::now();
-  double next = 0.0, surfaceTotal = 0.0;
+  double next = w.from, surfaceTotal = 0.0;
   int surfaces = 0;
   while (simulation->time() < until - 1e-12) {
     const double target = std::min(until, next) > simulation->time() + 1e-12 ? std::min(until, next) : until;
@@ -46,17 +58,19 @@ double factor(const sim::Scene& scene, double seconds, double fps, bool surface,
     }
   }
   surfaceMs = surfaces ? surfaceTotal / surfaces : 0.0;
-  return simulation->time() / std::chrono::duration<double>(Clock::now() - start).count();
+  w.fluidUntil = simulation->particleCount(sim::ParticleType::Fluid);
+  return (simulation->time() - w.from) / std::chrono::duration<double>(Clock::now() - start).count();
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"mpscave_bench_scenes: which shipped scenes run live"};
-  double seconds = 0.2, fps = 30.0;
+  double seconds = 0.2, fps = 30.0, from = 0.0;
   int threads = 2;
   std::string only;
   app.add_option("--seconds", seconds, "Simulated seconds per scene (from its start)");
+  app.add_option("--from", from, "Start of the measured window, simulated s (clipped to end - seconds)");
   app.add_option("--threads", threads, "Worker threads");
   app.add_option("--fps", fps, "Frames per simulated second (one surface each)");
   app.add_option("--only", only, "One scene (file name without .json)");
@@ -66,19 +80,27 @@ int main(int argc, char** argv) {
   for (const auto& e : std::filesystem::directory_iterator(std::string(MPSCAVE_ASSETS) + "/scenes"))
     if (e.path().extension() == ".json" && (only.empty() || e.path().stem() == only)) files.push_back(e.path());
   std::sort(files.begin(), files.end());
-  std::printf("%-16s %4s %8s %8s %14s %16s %10s  %s\n", "scene", "dim", "l0 (m)", "fluid", "sim s/wall s",
-              "+surface s/wall s", "surface ms", "live?");
+  std::printf("%-16s %4s %8s %13s %14s %14s %17s %10s  %s\n", "scene", "dim", "l0 (m)", "window (s)",
+              "fluid", "sim s/wall s", "+surface s/wall s", "surface ms", "live?");
   for (const auto& f : files) {
     const sim::Scene scene = sim::loadScene(f.string());
-    const std::size_t fluid = sim::Simulation::create(scene)->particleCount(sim::ParticleType::Fluid);
+    const app::SceneGeometry geometry = app::loadSceneGeometry(scene);
+    Window w;
+    w.until = std::min(scene.endTime, std::max(from, 0.0) + seconds);
+    w.from = std::max(0.0, w.until - seconds);
     double surfaceMs = 0.0, ignored = 0.0;
-    const double alone = factor(scene, seconds, fps, false, ignored);
-    const double withSurface = factor(scene, seconds, fps, true, surfaceMs);
-    std::printf("%-16s %4d %8.4g %8zu %14.3f %16.3f %10.1f  %s\n", f.stem().string().c_str(), scene.dimension,
-                scene.l0, fluid, alone, withSurface, surfaceMs, withSurface >= 1.0 ? "yes" : "no: bake and play");
+    const double alone = factor(scene, geometry, w, fps, false, ignored);
+    const double withSurface = factor(scene, geometry, w, fps, true, surfaceMs);
+    const std::string window = std::to_string(w.from).substr(0, 4) + "-" + std::to_string(w.until).substr(0, 4);
+    const std::string fluid = w.fluidFrom == w.fluidUntil ? std::to_string(w.fluidFrom)
+                                                          : std::to_string(w.fluidFrom) + "-" + std::to_string(w.fluidUntil);
+    std::printf("%-16s %4d %8.4g %13s %14s %14.3f %17.3f %10.1f  %s\n", f.stem().string().c_str(), scene.dimension,
+                scene.l0, window.c_str(), fluid.c_str(), alone, withSurface, surfaceMs,
+                withSurface >= 1.0 ? "yes" : "no: bake and play");
     std::fflush(stdout);
   }
-  std::printf("(first %.2g simulated s of each scene, %d threads, a surface every 1/%g s; rendering not included)\n",
-              seconds, threads, fps);
+  std::printf("(%.2g simulated s of each scene from --from %.2g, %d threads, a surface every 1/%g s; rendering not "
+              "included)\n",
+              seconds, from, threads, fps);
   return 0;
 }

@@ -1,10 +1,14 @@
 // The reference rasterisers: OpenVDB's own particle-to-level-set tools, as the issue names them. The
 // reconstructor's default is its block rasteriser (BlockRasteriser.cpp); tests compare the two fields and
-// the benchmark times them side by side.
+// the benchmark times them side by side. Also the level set of a closed scene mesh (meshLevelSet), which
+// turns furniture and buildings into wall particles.
 
 #include <openvdb/points/PointConversion.h>
 #include <openvdb/points/PointRasterizeSDF.h>
+#include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/ParticlesToLevelSet.h>
+
+#include <stdexcept>
 
 #include "OpenVdbGrid.hpp"
 
@@ -60,3 +64,28 @@ openvdb::FloatGrid::Ptr rasteriseWithOpenVdb(const RasterJob& job, int halfWidth
 }
 
 }  // namespace mpscave::render::detail
+
+namespace mpscave::render {
+
+std::shared_ptr<const LevelSet> meshLevelSet(const TriangleMesh& mesh, double voxelSize, double exteriorWidth,
+                                             double interiorWidth) {
+  if (!(voxelSize > 0) || !(exteriorWidth > 0) || !(interiorWidth > 0))
+    throw std::invalid_argument("meshLevelSet: voxel size and band widths must be positive");
+  if (mesh.empty()) throw std::invalid_argument("meshLevelSet: the mesh has no triangles");
+  std::vector<openvdb::Vec3s> points(mesh.positions.size());
+  for (std::size_t i = 0; i < points.size(); ++i)
+    points[i] = openvdb::Vec3s(mesh.positions[i].x(), mesh.positions[i].y(), mesh.positions[i].z());
+  std::vector<openvdb::Vec3I> triangles(mesh.triangleCount());
+  for (std::size_t t = 0; t < triangles.size(); ++t)
+    triangles[t] = openvdb::Vec3I(mesh.indices[3 * t], mesh.indices[3 * t + 1], mesh.indices[3 * t + 2]);
+  const std::vector<openvdb::Vec4I> quads;
+  auto transform = openvdb::math::Transform::createLinearTransform(voxelSize);
+  auto grid = openvdb::tools::meshToSignedDistanceField<openvdb::FloatGrid>(
+      *transform, points, triangles, quads, static_cast<float>(exteriorWidth / voxelSize),
+      static_cast<float>(interiorWidth / voxelSize));
+  grid->setGridClass(openvdb::GRID_LEVEL_SET);
+  grid->setName("solid");
+  return std::make_shared<const LevelSet>(std::make_unique<LevelSet::Impl>(LevelSet::Impl{grid}));
+}
+
+}  // namespace mpscave::render

@@ -356,6 +356,42 @@ TEST_F(SimulateCommand, RunThePipelineOffscreenAndLive) {
   EXPECT_TRUE(fs::exists(dir_ / "f" / "front_left_00000.png"));  // the frames before stay
 }
 
+TEST_F(SimulateCommand, RunCommandLineErrorsExitWith2) {
+  const std::string scene = std::string(MPSCAVE_ASSETS) + "/scenes/dam_break_2d.json";
+  const std::string cave = std::string(MPSCAVE_ASSETS) + "/displays/cave4.json";
+  const std::string out = " --offscreen --out " + (dir_ / "o").string();
+  struct Case {
+    std::string arguments, message;
+  };
+  for (const Case& c : {Case{"run " + (dir_ / "missing.json").string() + " --display " + cave + out, "cannot open scene file"},
+                        Case{"run " + scene + " --display " + (dir_ / "cave9.json").string() + out, "cannot open the display file"},
+                        Case{"run " + scene + " --display " + cave + " --frames -3" + out, "--frames: Value -3 not in range"},
+                        Case{"run " + scene + " --display " + cave + " --frames abc" + out, "--frames: Value abc"},
+                        Case{"run " + scene + " --display " + cave + " --offscreen", "--offscreen needs --out"}}) {
+    const Result r = run(c.arguments);
+    EXPECT_EQ(r.code, 2) << c.arguments << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.message), std::string::npos) << c.arguments << "\n" << r.output;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "o" / "summary.json"));
+}
+
+TEST_F(SimulateCommand, EveryShippedSceneRunsAFewFramesOffscreen) {
+  const std::string cave = std::string(MPSCAVE_ASSETS) + "/displays/cave4.json";
+  int scenes = 0;
+  for (const auto& e : fs::directory_iterator(std::string(MPSCAVE_ASSETS) + "/scenes")) {
+    if (e.path().extension() != ".json") continue;
+    ++scenes;
+    const fs::path out = dir_ / e.path().stem();
+    // Three frames 0.01 s apart: the meshes, inflows and walls of each scene set up and step.
+    const Result r = run("run " + e.path().string() + " --display " + cave +
+                         " --offscreen --frames 3 --fps 100 --pixel-scale 0.04 --threads 2 --out " + out.string());
+    ASSERT_EQ(r.code, 0) << e.path() << "\n" << r.output;
+    EXPECT_TRUE(fs::exists(out / "unfolded_left_00002.png")) << e.path();
+    EXPECT_TRUE(fs::exists(out / "summary.json")) << e.path();
+  }
+  EXPECT_GE(scenes, 5);
+}
+
 #ifdef MPSCAVE_STUDY
 // bench/mpscave_study: a quick study of one case writes one CSV row per planned run; started again after
 // an interruption (rows lost), it runs only what is missing.

@@ -83,6 +83,12 @@ class LevelSet {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The signed distance (m, negative inside) of a closed triangle mesh (OpenVDB meshToSignedDistanceField),
+/// exact within `exteriorWidth` outside and `interiorWidth` inside the surface, +-width beyond. For solids
+/// of a scene: the simulation samples it on its particle lattice.
+std::shared_ptr<const LevelSet> meshLevelSet(const TriangleMesh& mesh, double voxelSize, double exteriorWidth,
+                                             double interiorWidth);
+
 struct Surface {
   TriangleMesh mesh;
   std::shared_ptr<const LevelSet> levelSet;

@@ -1,0 +1,161 @@
+// Scene meshes as solids (app/SceneGeometry: assimp import, OpenVDB level set, wall particles), tested on
+// the shipped flood_room; bad meshes named with their JSON pointer; and a rendered frame of dam_break_3d
+// through cave4 against its golden image (the whole binary: scene, simulation, surface, CAVE views).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "SceneGeometry.hpp"
+#include "mpscave/render/Image.hpp"
+#include "mpscave/sim/Errors.hpp"
+#include "mpscave/sim/Scene.hpp"
+
+namespace fs = std::filesystem;
+using namespace mpscave;
+
+namespace {
+
+std::string asset(const std::string& relative) { return std::string(MPSCAVE_ASSETS) + "/" + relative; }
+
+fs::path scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("mpscave_scene_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+}  // namespace
+
+TEST(SceneGeometry, FloodRoomFurnitureKeepsTheWaterOut) {
+  const sim::Scene scene = sim::loadScene(asset("scenes/flood_room.json"));
+  const app::SceneGeometry g = app::loadSceneGeometry(scene);
+  ASSERT_EQ(g.solids.size(), scene.meshes.size());
+  ASSERT_EQ(g.statics.size(), scene.meshes.size());
+  // The level set is a signed distance: a table leg's centre is inside, the room's middle is outside.
+  auto distance = [&](const std::string& name, const Eigen::Vector3d& p) {
+    for (const auto& s : g.solids)
+      if (s.name == name) return s.distance(p);
+    ADD_FAILURE() << "no solid " << name;
+    return 0.0;
+  };
+  EXPECT_LT(distance("table", {3.05, 2.45, 0.3}), 0.0);
+  EXPECT_NEAR(distance("table", {3.05, 2.45 - 0.2, 0.3}), 0.15, 0.02);  // 0.15 m in front of a leg
+  EXPECT_NEAR(distance("floor", {2.0, 2.0, 0.1}), 0.1, 0.01);
+  EXPECT_LT(distance("walls", {5.1, 2.0, 0.5}), 0.0);
+
+  auto sim = app::createSimulation(scene, g);
+  EXPECT_GT(sim->particleCount(sim::ParticleType::Wall), 5000u);
+  EXPECT_GT(sim->particleCount(sim::ParticleType::Dummy), 1000u);
+  // By 1.2 s the water has crossed the room past the chairs and table legs: no fluid centre is inside a mesh.
+  int checks = 0;
+  std::size_t fluid = 0;
+  while (sim->time() < 1.2 - 1e-9) {
+    const double next = std::min(1.2, sim->time() + 0.1);
+    while (sim->time() < next - 1e-9) sim->step(next - sim->time());
+    const sim::Snapshot s = sim->snapshot();
+    fluid = sim->particleCount(sim::ParticleType::Fluid);
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (s.types[i] != sim::ParticleType::Fluid) continue;
+      const Eigen::Vector3d p = s.positions[i].cast<double>();
+      for (const auto& solid : g.solids) {
+        bool inBounds = true;
+        for (int a = 0; a < 3; ++a) inBounds = inBounds && p[a] >= solid.bounds.min[a] && p[a] <= solid.bounds.max[a];
+        if (!inBounds) continue;
+        ASSERT_GT(solid.distance(p), 0.0) << "fluid inside " << solid.name << " at " << p.transpose()
+                                          << ", t = " << sim->time();
+      }
+    }
+    ++checks;
+  }
+  EXPECT_EQ(checks, 12);
+  EXPECT_GT(fluid, 700u);  // the inflow ran: 800 particles a second
+}
+
+TEST(SceneGeometry, BadMeshesAreNamedByTheirPointer) {
+  const fs::path dir = scratch("bad_meshes");
+  std::ofstream(dir / "open.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  std::ofstream(dir / "garbage.obj") << "this is not a mesh\n";
+  auto sceneWith = [&](const std::string& file) {
+    const fs::path path = dir / "scene.json";
+    std::ofstream(path) << R"({"format": "mpscave-scene", "version": 1, "dimension": 3, "l0": 0.05,
+      "time": {"end": 0.1}, "kernel": {"re_laplacian": 2.1}, "fluid": [{"min": [0, 0, 0.5], "max": [0.2, 0.2, 0.7]}],
+      "meshes": [{"file": ")" << file << R"("}],
+      "domain": {"min": [-1, -1, -1], "max": [1, 1, 1]}})";
+    return path.string();
+  };
+  auto pointerOf = [&](const std::string& file, std::string& message) {
+    try {
+      app::loadSceneGeometry(sim::loadScene(sceneWith(file)));
+    } catch (const sim::InputError& e) {
+      message = e.what();
+      return e.pointer();
+    }
+    return std::string("(no error)");
+  };
+  std::string message;
+  EXPECT_EQ(pointerOf("missing.obj", message), "/meshes/0/file");
+  EXPECT_NE(message.find("cannot open mesh file"), std::string::npos) << message;
+  EXPECT_EQ(pointerOf("open.obj", message), "/meshes/0/file");
+  EXPECT_NE(message.find("encloses no volume"), std::string::npos) << message;
+  EXPECT_EQ(pointerOf("garbage.obj", message), "/meshes/0/file");
+}
+
+namespace {
+
+int runBinary(const std::string& arguments, std::string& output) {
+  FILE* pipe = popen((std::string(MPSCAVE_BINARY) + " " + arguments + " 2>&1").c_str(), "r");
+  if (!pipe) return -1;
+  std::array<char, 4096> buffer{};
+  while (std::fgets(buffer.data(), buffer.size(), pipe)) output += buffer.data();
+  const int status = pclose(pipe);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace
+
+// dam_break_3d at t = 0.05 s through cave4 with the default head, the floor wall's left eye (the channel
+// lies on the floor screen, 0.6 m in front of the viewer's feet): golden image
+// tests/app/golden/dam_break_3d_cave4.png (tolerance 8 per channel, at most 1 % of pixels off: the water
+// surface is rebuilt from a simulation, whose last bits may differ with the thread count).
+// MPSCAVE_UPDATE_GOLDENS=1 rewrites it (scripts/update-goldens).
+TEST(SceneGolden, DamBreak3dOnCave4) {
+  const fs::path out = scratch("golden_cave4");
+  std::string output;
+  const int code = runBinary("run " + asset("scenes/dam_break_3d.json") + " --display " + asset("displays/cave4.json") +
+                                 " --offscreen --frames 2 --fps 20 --pixel-scale 0.6 --threads 2 --out " + out.string(),
+                             output);
+  ASSERT_EQ(code, 0) << output;
+  const render::Image image = render::readPng((out / "floor_left_00001.png").string());
+  const std::string golden = std::string(MPSCAVE_APP_GOLDEN_DIR) + "/dam_break_3d_cave4.png";
+  if (const char* update = std::getenv("MPSCAVE_UPDATE_GOLDENS"); update && std::string(update) == "1") {
+    render::writePng(image, golden);
+    std::printf("rewrote %s\n", golden.c_str());
+    return;
+  }
+  ASSERT_TRUE(fs::exists(golden)) << golden << " is missing; scripts/update-goldens makes it";
+  const render::ImageComparison c = render::compareImages(image, render::readPng(golden), 8);
+  ASSERT_TRUE(c.sameSize) << "size differs from the golden";
+  if (c.differingFraction > 0.01) {
+    const std::string stem = fs::current_path().string() + "/dam_break_3d_cave4";
+    render::writePng(image, stem + ".rendered.png");
+    render::writePng(c.difference, stem + ".difference.png");
+    ADD_FAILURE() << c.differing << " pixels (" << 100.0 * c.differingFraction
+                  << " %) differ by more than 8, largest " << c.maxDifference << "; wrote " << stem
+                  << ".rendered.png and .difference.png";
+  }
+  // Not blank (a black or uniform frame would also match a bad golden): the luminance varies.
+  double sum = 0.0, sum2 = 0.0;
+  const std::size_t pixels = static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
+  for (std::size_t i = 0; i < pixels; ++i) {
+    const double y = 0.3 * image.rgba[4 * i] + 0.6 * image.rgba[4 * i + 1] + 0.1 * image.rgba[4 * i + 2];
+    sum += y;
+    sum2 += y * y;
+  }
+  const double mean = sum / static_cast<double>(pixels);
+  EXPECT_GT(std::sqrt(std::max(0.0, sum2 / static_cast<double>(pixels) - mean * mean)), 20.0);
+}
