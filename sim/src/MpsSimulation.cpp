@@ -183,7 +183,10 @@ class MpsSimulation final : public Simulation {
   bool inflowActive(const Inflow& in) const { return time_ >= in.start - 1e-12 && time_ < in.end; }
   Vec drivenVelocity(std::size_t i) const { return scene_.inflows[driven_[i] - 1].velocity.template head<Dim>(); }
   double chooseTimeStep() const;
-  void sortAndListNeighbours(double dt);
+  /// Sorts the particles into cell order and lists neighbours. `predicted`: by and at the predicted
+  /// positions U* (inviscid scenes: process 1 needs no neighbours, so the lists only have to cover the
+  /// collision's small moves); else at U[n], with a skin for the whole step.
+  void sortAndListNeighbours(double dt, bool predicted);
   void predict(double dt);
   void collide(double dt);
   void computeSourceAndSurface(double dt);
@@ -263,6 +266,11 @@ class MpsSimulation final : public Simulation {
   SparseMatrix a_;
   Eigen::VectorXd b_, solution_;
   std::vector<std::uint32_t> order_;
+  std::vector<Vec> scratchVec_;  // for the re-sort
+  std::vector<double> scratchDouble_;
+  std::vector<ParticleType> scratchType_;
+  std::vector<std::uint32_t> scratchId_;
+  std::vector<std::uint8_t> scratchType2_;
 
   double time_ = 0.0;
   std::int64_t step_ = 0;
@@ -287,8 +295,9 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
   const Vec margin = Vec::Constant(reMax_ + 2 * l0_);
   // Cells of half the largest list radius: fewer candidates per particle than cells of the full radius,
   // and a cell order closer to lexicographic, which the incomplete Cholesky factor likes (fewer iterations).
-  grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - margin, domainMax_ + margin,
-                                               0.5 * (reMax_ + 0.5 * l0_));
+  // Inviscid scenes list at U* with a thin skin (sortAndListNeighbours), so their cells are smaller.
+  const double skin = scene.nu == 0.0 ? 0.12 * l0_ : 0.5 * l0_;
+  grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - margin, domainMax_ + margin, 0.5 * (reMax_ + skin));
   solver_ = makePressureSolver(scene.solver, scene.tolerance, scene.maxIterations);
   inflowTravel_.assign(scene.inflows.size(), l0_);  // the first layer is due when an inflow starts
   generateParticles(solids);
@@ -556,20 +565,30 @@ double MpsSimulation<Dim>::chooseTimeStep() const {
 }
 
 template <int Dim>
-void MpsSimulation<Dim>::sortAndListNeighbours(double dt) {
+void MpsSimulation<Dim>::sortAndListNeighbours(double dt, bool predicted) {
   PhaseTimer timer(times_, PhaseTimes::Neighbours);
   // Re-sort all particle arrays into cell order.
-  grid_->computeOrder(x_, order_);
-  auto permute = [&](auto& v) {
-    auto copy = v;
-    for (std::size_t k = 0; k < order_.size(); ++k) v[k] = copy[order_[k]];
+  grid_->computeOrder(predicted ? xStar_ : x_, order_);
+  // Into scratch arrays kept from step to step, then swapped: no allocation (and no fresh pages) per step.
+  auto permute = [&](auto& v, auto& scratch) {
+    scratch.resize(v.size());
+    for (std::size_t k = 0; k < order_.size(); ++k) scratch[k] = v[order_[k]];
+    v.swap(scratch);
   };
-  permute(x_);
-  permute(v_);
-  permute(p_);
-  permute(rho_);
-  permute(type_);
-  permute(id_);
+  permute(x_, scratchVec_);
+  permute(v_, scratchVec_);
+  permute(p_, scratchDouble_);
+  permute(rho_, scratchDouble_);
+  permute(type_, scratchType_);
+  permute(id_, scratchId_);
+  if (predicted) {
+    permute(xStar_, scratchVec_);
+    permute(vStar_, scratchVec_);
+    permute(driven_, scratchType2_);
+    listRadius_ = reMax_ + 0.1 * l0_;  // collisions move particles by far less; step() checks
+    grid_->buildLists(xStar_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
+    return;
+  }
   // The list radius covers the pairs that can come within reach during this step.
   const double vmax = std::sqrt(parallelMax(x_.size(), [&](std::size_t i) { return v_[i].squaredNorm(); }));
   const double skin = std::clamp(2.5 * dt * (vmax + dt * gravity_.norm()), 0.05 * l0_, 0.5 * l0_);
@@ -579,7 +598,8 @@ void MpsSimulation<Dim>::sortAndListNeighbours(double dt) {
 
 template <int Dim>
 void MpsSimulation<Dim>::collectPairs(const std::vector<Vec>& positions) {
-  pairs_.resize(nb_.indices.size());
+  // Grown, never shrunk: resizing down and up again every step would value-initialise the tail each time.
+  if (pairs_.size() < nb_.indices.size()) pairs_.resize(nb_.indices.size() + nb_.indices.size() / 4);
   pairCount_.assign(x_.size(), 0);
   parallelFor(x_.size(), [&](std::size_t i) {
     if (!(maskOf(type_[i]) & kPressureTypes)) return;
@@ -897,18 +917,27 @@ StepReport MpsSimulation<Dim>::step(double limit) {
   double dt = chooseTimeStep();
   if (limit < std::numeric_limits<double>::infinity())
     dt = limit / std::max(1.0, std::ceil(limit / dt - 1e-6));
-  sortAndListNeighbours(dt);
-  markDriven();
-  predict(dt);
+  const bool inviscid = scene_.nu == 0.0;
+  if (inviscid) {  // process 1 is gravity alone: list at U*, where every later operator works
+    markDriven();
+    predict(dt);
+    sortAndListNeighbours(dt, true);
+  } else {
+    sortAndListNeighbours(dt, false);
+    markDriven();
+    predict(dt);
+  }
   collide(dt);
   {
-    // The lists hold pairs within listRadius_ at U[n]; rebuild if particles moved further than the skin.
-    const double moved =
-        std::sqrt(parallelMax(x_.size(), [&](std::size_t i) { return (xStar_[i] - x_[i]).squaredNorm(); }));
+    // The lists hold pairs within listRadius_ where they were built (U[n], or U* before the collisions);
+    // rebuild at U* if particles moved further than the skin since.
+    const double moved = std::sqrt(parallelMax(x_.size(), [&](std::size_t i) {
+      return inviscid ? dt * dt * dv_[i].squaredNorm() : (xStar_[i] - x_[i]).squaredNorm();
+    }));
     if (reMax_ + 2.0 * moved > listRadius_) {
       PhaseTimer timer(times_, PhaseTimes::Neighbours);
       listRadius_ = reMax_ + 2.0 * moved + 0.01 * l0_;
-      grid_->buildLists(x_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
+      grid_->buildLists(inviscid ? xStar_ : x_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
       report.neighbourListRebuilt = true;
     }
   }

@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 
@@ -127,21 +128,29 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
     }
   };
 
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const auto& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) {
-      if (!(maskOf(type[i]) & centres)) continue;
-      std::uint32_t count = 0;
-      visit(i, [&](std::uint32_t) { ++count; });
-      out.offsets[i + 1] = count;
+  // One distance pass: each chunk of particles lists into its own buffer (in particle order), then the
+  // counts' prefix sum places the chunks in the compressed rows.
+  constexpr std::size_t kChunk = 256;
+  const std::size_t chunks = (n + kChunk - 1) / kChunk;
+  if (chunkLists_.size() < chunks) chunkLists_.resize(chunks);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const auto& range) {
+    for (std::size_t c = range.begin(); c != range.end(); ++c) {
+      std::vector<std::uint32_t>& list = chunkLists_[c];
+      list.clear();
+      for (std::size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+        if (!(maskOf(type[i]) & centres)) continue;
+        const std::size_t before = list.size();
+        visit(i, [&](std::uint32_t j) { list.push_back(j); });
+        out.offsets[i + 1] = static_cast<std::uint32_t>(list.size() - before);
+      }
     }
   });
   for (std::size_t i = 0; i < n; ++i) out.offsets[i + 1] += out.offsets[i];
   out.indices.resize(out.offsets[n]);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const auto& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) {
-      if (!(maskOf(type[i]) & centres)) continue;
-      std::uint32_t* dst = out.indices.data() + out.offsets[i];
-      visit(i, [&](std::uint32_t j) { *dst++ = j; });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 4), [&](const auto& range) {
+    for (std::size_t c = range.begin(); c != range.end(); ++c) {
+      const std::vector<std::uint32_t>& list = chunkLists_[c];
+      if (!list.empty()) std::copy(list.begin(), list.end(), out.indices.begin() + out.offsets[c * kChunk]);
     }
   });
 }

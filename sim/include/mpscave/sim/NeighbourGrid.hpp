@@ -51,6 +51,7 @@ class NeighbourGrid {
   std::vector<std::uint32_t> cellStart_;  ///< particles of cell c: cellStart_[c] .. cellStart_[c+1]
   std::vector<std::int64_t> cellOfParticle_;
   std::vector<std::uint8_t> cellHasFluid_;
+  std::vector<std::vector<std::uint32_t>> chunkLists_;  ///< per chunk of particles, reused step to step
 };
 
 }  // namespace mpscave::sim
