@@ -229,6 +229,9 @@ class MpsSimulation final : public Simulation {
   /// (wall centres l0/2 behind the surface, water l0/2 in front) for surfaces between sites, and a layer
   /// for thin parts.
   static constexpr double kSolidMargin = 0.25;
+  /// Typical skin (in l0) of the lists built at U* in inviscid scenes, which cover the collisions' moves:
+  /// the grid's cells are sized for it; the skin itself adapts (predictedSkin_).
+  static constexpr double kPredictedSkin = 0.2;
 
   Scene scene_;
   double l0_;
@@ -271,6 +274,9 @@ class MpsSimulation final : public Simulation {
   std::vector<ParticleType> scratchType_;
   std::vector<std::uint32_t> scratchId_;
   std::vector<std::uint8_t> scratchType2_;
+  // Skin of the lists at U*, in l0: widened after a step that had to list again (splashing flows move
+  // particles further in their collisions), narrowed slowly while none has to.
+  double predictedSkin_ = 0.1;
 
   double time_ = 0.0;
   std::int64_t step_ = 0;
@@ -296,7 +302,7 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
   // Cells of half the largest list radius: fewer candidates per particle than cells of the full radius,
   // and a cell order closer to lexicographic, which the incomplete Cholesky factor likes (fewer iterations).
   // Inviscid scenes list at U* with a thin skin (sortAndListNeighbours), so their cells are smaller.
-  const double skin = scene.nu == 0.0 ? 0.12 * l0_ : 0.5 * l0_;
+  const double skin = scene.nu == 0.0 ? kPredictedSkin * l0_ : 0.5 * l0_;
   grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - margin, domainMax_ + margin, 0.5 * (reMax_ + skin));
   solver_ = makePressureSolver(scene.solver, scene.tolerance, scene.maxIterations);
   inflowTravel_.assign(scene.inflows.size(), l0_);  // the first layer is due when an inflow starts
@@ -585,7 +591,7 @@ void MpsSimulation<Dim>::sortAndListNeighbours(double dt, bool predicted) {
     permute(xStar_, scratchVec_);
     permute(vStar_, scratchVec_);
     permute(driven_, scratchType2_);
-    listRadius_ = reMax_ + 0.1 * l0_;  // collisions move particles by far less; step() checks
+    listRadius_ = reMax_ + predictedSkin_ * l0_;  // step() checks the collisions' moves against it
     grid_->buildLists(xStar_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
     return;
   }
@@ -940,6 +946,8 @@ StepReport MpsSimulation<Dim>::step(double limit) {
       grid_->buildLists(inviscid ? xStar_ : x_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
       report.neighbourListRebuilt = true;
     }
+    if (inviscid)
+      predictedSkin_ = report.neighbourListRebuilt ? std::min(0.5, 1.5 * predictedSkin_) : std::max(0.05, 0.98 * predictedSkin_);
   }
   computeSourceAndSurface(dt);
   assignPressureRoles(report);
