@@ -2,10 +2,11 @@
 // fast it runs against real time: simulated seconds per wall second for the simulation alone and with a
 // water surface every frame (1/30 s), as `mpscave run` needs. >= 1 means the scene can run live.
 //
-// Scenes with inflows grow: `--from T` measures the window [T, T + seconds] (the scene is first run to T,
-// unmeasured) and the table gives the fluid particles at both ends of the window.
+// The window measured is [T, T + seconds], the scene first run to T unmeasured: T = --from, or by default
+// 0 for scenes without inflows and, for scenes with inflows (they fill up), the window that ends when the
+// last inflow stops, when they hold the most water. The table gives the fluid particles at both ends.
 //
-//   mpscave_bench_scenes [--seconds 0.2] [--from 0] [--threads 2] [--fps 30] [--only NAME]
+//   mpscave_bench_scenes [--seconds 0.2] [--from T] [--threads 2] [--fps 30] [--only NAME]
 
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
@@ -66,11 +67,13 @@ double factor(const sim::Scene& scene, const app::SceneGeometry& geometry, Windo
 
 int main(int argc, char** argv) {
   CLI::App app{"mpscave_bench_scenes: which shipped scenes run live"};
-  double seconds = 0.2, fps = 30.0, from = 0.0;
+  double seconds = 0.2, fps = 30.0, from = -1.0;
   int threads = 2;
   std::string only;
   app.add_option("--seconds", seconds, "Simulated seconds per scene (from its start)");
-  app.add_option("--from", from, "Start of the measured window, simulated s (clipped to end - seconds)");
+  app.add_option("--from", from,
+                 "Start of the measured window, simulated s (clipped to end - seconds); default: 0, or the "
+                 "end of the last inflow minus --seconds");
   app.add_option("--threads", threads, "Worker threads");
   app.add_option("--fps", fps, "Frames per simulated second (one surface each)");
   app.add_option("--only", only, "One scene (file name without .json)");
@@ -85,8 +88,13 @@ int main(int argc, char** argv) {
   for (const auto& f : files) {
     const sim::Scene scene = sim::loadScene(f.string());
     const app::SceneGeometry geometry = app::loadSceneGeometry(scene);
+    double start = from;
+    if (start < 0) {
+      start = 0.0;
+      for (const auto& in : scene.inflows) start = std::max(start, std::min(in.end, scene.endTime) - seconds);
+    }
     Window w;
-    w.until = std::min(scene.endTime, std::max(from, 0.0) + seconds);
+    w.until = std::min(scene.endTime, start + seconds);
     w.from = std::max(0.0, w.until - seconds);
     double surfaceMs = 0.0, ignored = 0.0;
     const double alone = factor(scene, geometry, w, fps, false, ignored);
@@ -99,8 +107,7 @@ int main(int argc, char** argv) {
                 withSurface >= 1.0 ? "yes" : "no: bake and play");
     std::fflush(stdout);
   }
-  std::printf("(%.2g simulated s of each scene from --from %.2g, %d threads, a surface every 1/%g s; rendering not "
-              "included)\n",
-              seconds, from, threads, fps);
+  std::printf("(%.2g simulated s of each scene, %d threads, a surface every 1/%g s; rendering not included)\n",
+              seconds, threads, fps);
   return 0;
 }

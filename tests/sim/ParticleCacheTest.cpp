@@ -95,3 +95,42 @@ TEST(ParticleCache, TruncatedAndDamagedFilesKeepTheFramesBefore) {
   std::ofstream(path + ".txt") << "hello";
   EXPECT_THROW(ParticleCacheReader(path + ".txt"), InputError);
 }
+
+TEST(ParticleCache, FramesOfAnInflowSceneKeepTheirCountsAndTypes) {
+  // Water enters through an inflow and leaves through an outflow: each frame has its own particles.
+  const Scene scene = parseScene(R"({
+    "format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02,
+    "time": {"end": 0.3, "max_dt": 0.004}, "kernel": {"re_laplacian": 2.1},
+    "tank": {"min": [0, 0], "max": [0.6, 0.3], "open": ["top", "right"], "wall_layers": 2, "dummy_layers": 1},
+    "inflow": [{"min": [0.0, 0.0], "max": [0.06, 0.1], "velocity": [1.0, 0]}],
+    "outflow": [{"min": [0.4, -0.1], "max": [0.7, 0.4]}],
+    "domain": {"min": [-0.1, -0.1], "max": [0.7, 0.4]}
+  })",
+                                 "inflow.json");
+  auto sim = Simulation::create(scene);
+  const std::string path = (fs::temp_directory_path() / "mpscave_cache_inflow.mpscache").string();
+  CacheHeader h;
+  const Snapshot first = sim->snapshot();
+  h.dimension = 2;
+  h.l0 = 0.02;
+  h.types = first.types;
+  std::vector<Snapshot> frames;
+  {
+    ParticleCacheWriter writer(path, h);
+    for (int k = 0; k < 6; ++k) {
+      while (sim->time() < 0.05 * k - 1e-12) sim->step(0.05 * k - sim->time());
+      frames.push_back(sim->snapshot());
+      writer.add(frames.back());
+    }
+  }
+  ASSERT_GT(frames.back().size(), frames.front().size());
+  ParticleCacheReader reader(path);
+  EXPECT_TRUE(reader.problem().empty()) << reader.problem();
+  ASSERT_EQ(reader.frames(), frames.size());
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const Snapshot s = reader.read(k).snapshot;
+    ASSERT_EQ(s.size(), frames[k].size()) << "frame " << k;
+    EXPECT_EQ(s.types, frames[k].types) << "frame " << k;
+    EXPECT_EQ(s.positions, frames[k].positions) << "frame " << k;
+  }
+}
