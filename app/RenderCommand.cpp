@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 #include <tuple>
 
 #include "SurfaceCommand.hpp"
@@ -21,6 +22,7 @@
 #include "mpscave/sim/ParticleOutput.hpp"
 #include "mpscave/vr/Display.hpp"
 #include "mpscave/vr/Navigation.hpp"
+#include "mpscave/vr/OpenXr.hpp"
 #include "mpscave/vr/Offscreen.hpp"
 #include "mpscave/vr/Tracking.hpp"
 
@@ -206,6 +208,9 @@ std::vector<std::unique_ptr<render::Window>> openWindows(const vr::Display& disp
 int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* water = nullptr,
                          double speed = 1.0) {
   vr::Display display = vr::loadDisplay(o.display);
+  if (display.type == vr::DisplayType::OpenXr)
+    throw std::invalid_argument(o.display + ": an OpenXR display shows a live run (mpscave run SCENE --display " +
+                                o.display + "); for images of the HMD's views use --display assets/displays/hmd.json");
   if (!o.stereo.empty()) vr::setStereoMode(display, *vr::parseStereoMode(o.stereo));
   if (o.swapEyes) display.swapEyes = true;
   if (o.eyeSeparation) display.eyeSeparation = static_cast<float>(*o.eyeSeparation);
@@ -364,17 +369,145 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* 
   return 0;
 }
 
+/// The live HMD: frames as the OpenXR runtime asks for them, each eye drawn through the one projection
+/// path from the located pose and field of view and copied into its swapchain image.
+int renderThroughOpenXr(const Content& c, const RenderOptions& o, const vr::Display& display, WaterFrames* water,
+                        double speed) {
+#ifndef MPSCAVE_HAVE_OPENXR
+  (void)c;
+  (void)o;
+  (void)water;
+  (void)speed;
+  throw vr::OpenXrUnavailable(display.file + ": this mpscave was built without OpenXR (install Debian's "
+                               "libopenxr-dev and build again); the off-screen HMD display shows the same views: "
+                               "--display assets/displays/hmd.json --offscreen --out DIR");
+#else
+  vr::Navigation navigation = startNavigation(c, o);
+  auto context = render::EglContext::create();
+  render::Renderer renderer(*context, settingsFor(c, o));
+  fillRenderer(renderer, c, o);
+  context->makeCurrent();
+  const render::EglContext::NativeHandles h = context->nativeHandles();
+  vr::OpenXrSettings xs;
+  xs.preferStage = display.openxr->preferStage;
+  xs.pixelScale = display.openxr->pixelScale * o.pixelScale;
+  vr::OpenXrSession xr({h.display, h.config, h.context, h.getProcAddress}, xs);
+  if (!o.quiet)
+    std::fprintf(stderr, "openxr: runtime \"%s\", %s space; %s\ncontrollers: left stick moves, right stick turns, "
+                 "B (or menu) restarts the scene, A pauses the simulation; quit from the runtime\n",
+                 xr.runtimeName().c_str(), xr.spaceName().c_str(), context->description().c_str());
+  if (water) water->start();
+  nlohmann::json frames = nlohmann::json::array();
+  const int limit = o.frames > 0 ? o.frames : std::numeric_limits<int>::max();
+  int submitted = 0;
+  bool exitAsked = false, paused = false;
+  double renderMs = 0.0;
+  std::size_t shownWater = static_cast<std::size_t>(-1);
+  auto previous = Clock::now();
+  const auto started = previous;
+  while (xr.update()) {
+    if (!xr.running()) {  // idle or stopping: wait for the runtime
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      continue;
+    }
+    if (water && water->live()) {  // the pipeline's newest mesh
+      if (auto m = water->newest()) {
+        renderer.setWater(*m);
+      } else if (water->ended() && !exitAsked) {
+        xr.requestExit();
+        exitAsked = true;
+      }
+    } else if (water) {  // a baked cache: its frame at the wall clock times --speed
+      const double at = water->time(0) + speed * msSince(started) / 1000.0;
+      if (at > water->time(water->count() - 1) + 1e-9 && o.frames <= 0 && !exitAsked) {
+        xr.requestExit();
+        exitAsked = true;
+      }
+      std::size_t k = 0;
+      while (k + 1 < water->count() && water->time(k + 1) <= at) ++k;
+      if (k != shownWater) {
+        renderer.setWater(water->mesh(k));
+        shownWater = k;
+      }
+    }
+    const vr::OpenXrControls controls = xr.controls();
+    const auto now = Clock::now();
+    const double dt = std::chrono::duration<double>(now - previous).count();
+    previous = now;
+    navigation.move(controls.move.y(), controls.move.x(), controls.turn, dt, vr::NavigationSettings{});
+    if (water && controls.pause) water->setPaused(paused = !paused);
+    if (water && controls.restart) water->restart();
+    vr::OpenXrFrame f = xr.beginFrame();
+    double ms = 0.0;
+    if (f.shouldRender) {
+      std::vector<render::View> views;
+      std::vector<render::TargetSize> targets;
+      for (const vr::OpenXrEye& eye : f.eyes) {
+        render::View v =
+            vr::renderView(vr::hmdEyeView(eye.pose, eye.fov), navigation.trackerFromWorld(), display.near, display.far);
+        v.viewport = {0, 0, eye.width, eye.height};
+        v.target = static_cast<int>(targets.size());
+        views.push_back(v);
+        targets.push_back({eye.width, eye.height});
+      }
+      const auto drawStart = Clock::now();
+      const std::vector<render::Image> images = renderer.renderFrame(views, targets);
+      context->makeCurrent();
+      for (std::size_t e = 0; e < 2; ++e) render::uploadToTexture(images[e], f.eyes[e].texture);
+      ms = msSince(drawStart);
+      renderMs += ms;
+    }
+    xr.endFrame(f);
+    nlohmann::json entry = {{"frame", submitted},
+                            {"state", xr.stateName()},
+                            {"session", xr.sessionsCreated()},
+                            {"rendered", f.shouldRender},
+                            {"display_time_ns", f.displayTime},
+                            {"render_ms", ms}};
+    if (f.shouldRender) entry["left_eye"] = poseJson(f.eyes[0].pose), entry["right_eye"] = poseJson(f.eyes[1].pose);
+    frames.push_back(entry);
+    if (++submitted >= limit && !exitAsked) {
+      xr.requestExit();
+      exitAsked = true;
+    }
+  }
+  const double wallSeconds = msSince(started) / 1000.0;
+  if (!o.out.empty()) {
+    std::filesystem::create_directories(o.out);
+    nlohmann::json summary = {{"display", display.name},
+                              {"display_file", o.display},
+                              {"runtime", xr.runtimeName()},
+                              {"space", xr.spaceName()},
+                              {"sessions", xr.sessionsCreated()},
+                              {"frames", frames},
+                              {"render_ms_per_frame", submitted ? renderMs / submitted : 0.0},
+                              {"frames_per_second", wallSeconds > 0 ? submitted / wallSeconds : 0.0},
+                              {"gpu", context->description()}};
+    if (water) summary["pipeline"] = nlohmann::json::parse(water->report());
+    std::ofstream(std::filesystem::path(o.out) / "summary.json") << summary.dump(2) << '\n';
+  }
+  if (!o.quiet)
+    std::fprintf(stderr, "openxr: %d frames, %d session(s), %.1f frames/s; the session ended\n", submitted,
+                 xr.sessionsCreated(), wallSeconds > 0 ? submitted / wallSeconds : 0.0);
+  if (water && !o.quiet) std::fprintf(stderr, "pipeline: %s\n", water->report().c_str());
+  return 0;
+#endif
+}
+
 }  // namespace
 
 int renderWaterFrames(const RenderOptions& o, WaterFrames& water, double speed) {
   if (water.count() == 0) throw std::invalid_argument("no frames to play");
-  if (o.out.empty() && !o.window) throw std::invalid_argument("give --out (a folder), --window, or both");
+  const bool openxr = vr::loadDisplay(o.display).type == vr::DisplayType::OpenXr;  // the HMD shows it
+  if (o.out.empty() && !o.window && !openxr) throw std::invalid_argument("give --out (a folder), --window, or both");
   if (render::hasSuffix(o.out, ".png")) throw std::invalid_argument("--out " + o.out + ": a folder");
   Content c;  // nothing to load: renderThroughDisplay reads the display and tracking before the GPU starts
   c.planar = water.planar();
   c.box = water.bounds();
   c.viewer = water.viewer();
   c.statics = water.statics();
+  const vr::Display display = vr::loadDisplay(o.display);
+  if (display.type == vr::DisplayType::OpenXr) return renderThroughOpenXr(c, o, display, &water, speed);
   return renderThroughDisplay(c, o, &water, speed);
 }
 

@@ -65,6 +65,10 @@ class WaterFrames {
   virtual std::optional<render::TriangleMesh> newest() { return std::nullopt; }
   /// Live: nothing more will come.
   virtual bool ended() const { return false; }
+  /// Live sources: hold the simulation (true) or let it go on (false); the clock skips the pause.
+  virtual void setPaused(bool /*paused*/) {}
+  /// Live sources: the scene from its start again.
+  virtual void restart() {}
   /// JSON kept in summary.json as "pipeline" (timings of the source).
   virtual std::string report() const { return "{}"; }
 };

@@ -39,20 +39,42 @@ class Pipeline final : public WaterFrames {
   Pipeline(const sim::Scene& scene, SceneGeometry geometry, bool lockStep, double interval, std::size_t frames)
       : scene_(scene), lockStep_(lockStep), interval_(interval), frames_(frames),
         surface_(surfaceSettingsFor(scene.waterSurface)), sim_(createSimulation(scene, geometry)),
-        statics_(std::move(geometry.statics)) {
+        statics_(std::move(geometry.statics)), solids_(std::move(geometry.solids)) {
     const sim::Snapshot s = sim_->snapshot();
     for (const auto& p : s.positions) bounds_.extend(p);
     fluid_ = maxFluid_ = sim_->particleCount(sim::ParticleType::Fluid);  // before the threads start
     end_ = scene.endTime;
   }
-  ~Pipeline() override {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      stop_ = true;
-    }
+  ~Pipeline() override { stopThreads(); }
+
+  void setPaused(bool paused) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (paused == paused_) return;
+    paused_ = paused;
+    if (paused)
+      pausedAt_ = Clock::now();
+    else
+      start_ += Clock::now() - pausedAt_;  // the paced clock skips the pause
     changed_.notify_all();
-    if (simThread_.joinable()) simThread_.join();
-    if (surfaceThread_.joinable()) surfaceThread_.join();
+  }
+
+  /// The scene from t = 0: the threads stop, a new simulation starts (live sources only).
+  void restart() override {
+    stopThreads();
+    sim_ = sim::Simulation::create(scene_, solids_);
+    pending_.clear();
+    meshes_.clear();
+    meshBase_ = 0;
+    latestSnapshot_.reset();
+    latestMesh_.reset();
+    shownVersion_ = published_ = skipped_ = steps_ = surfaces_ = 0;
+    simTime_ = surfaceMs_ = pacedSeconds_ = 0.0;
+    stop_ = simDone_ = surfaceDone_ = paused_ = false;
+    failure_ = nullptr;
+    requested_ = 1;
+    ++restarts_;
+    std::fprintf(stderr, "scene restarted\n");
+    start();
   }
 
   /// The simulation's clock starts here: after the GL context, shaders and windows exist.
@@ -114,8 +136,19 @@ class Pipeline final : public WaterFrames {
                         {"skipped_snapshots", skipped_},
                         {"surface_ms", surfaces_ ? surfaceMs_ / static_cast<double>(surfaces_) : 0.0},
                         {"fluid_particles", fluid_},
+                        {"restarts", restarts_},
                         {"max_fluid_particles", maxFluid_}};
     return j.dump();
+  }
+
+  void stopThreads() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    changed_.notify_all();
+    if (simThread_.joinable()) simThread_.join();
+    if (surfaceThread_.joinable()) surfaceThread_.join();
   }
 
   void rethrowFailure() const {
@@ -136,6 +169,11 @@ class Pipeline final : public WaterFrames {
           if (stop_) break;
         }
         while (sim_->time() < target - 1e-12) {
+          {
+            std::unique_lock<std::mutex> lock(mutex_);
+            changed_.wait(lock, [&] { return stop_ || !paused_; });
+            if (stop_) return;
+          }
           sim_->step(target - sim_->time());
           std::lock_guard<std::mutex> lock(mutex_);
           ++steps_;
@@ -145,9 +183,9 @@ class Pipeline final : public WaterFrames {
           if (stop_) return;
         }
         if (!lockStep_) {  // never ahead of the wall clock
+          std::unique_lock<std::mutex> lock(mutex_);
           const double ahead = target - secondsSince(start_);
           if (ahead > 0) {
-            std::unique_lock<std::mutex> lock(mutex_);
             pacedSeconds_ += ahead;
             changed_.wait_for(lock, std::chrono::duration<double>(ahead), [&] { return stop_; });
             if (stop_) break;
@@ -228,12 +266,15 @@ class Pipeline final : public WaterFrames {
   render::SurfaceReconstructor surface_;
   std::unique_ptr<sim::Simulation> sim_;
   std::vector<render::SceneMesh> statics_;
+  std::vector<sim::SolidShape> solids_;  // for a restart
   Eigen::AlignedBox3f bounds_;
   Clock::time_point start_;
 
   mutable std::mutex mutex_;
   std::condition_variable changed_;
-  bool stop_ = false, simDone_ = false, surfaceDone_ = false;
+  bool stop_ = false, simDone_ = false, surfaceDone_ = false, paused_ = false;
+  Clock::time_point pausedAt_;
+  int restarts_ = 0;
   std::exception_ptr failure_;
   std::size_t requested_ = 1;  // lock step: frames the render thread has asked for (plus one ahead)
   std::deque<std::shared_ptr<const sim::Snapshot>> pending_;

@@ -22,7 +22,10 @@ int runDisplayCommand(const DisplayOptions& o) {
     if (o.head.size() != 3) throw std::invalid_argument("--head expects x,y,z");
     head.position = Eigen::Vector3d(o.head[0], o.head[1], o.head[2]).cast<float>();
   }
-  const char* type = d.type == vr::DisplayType::Hmd ? "hmd" : d.type == vr::DisplayType::Desktop ? "desktop" : "cave";
+  const char* type = d.type == vr::DisplayType::Hmd       ? "hmd"
+                     : d.type == vr::DisplayType::Desktop ? "desktop"
+                     : d.type == vr::DisplayType::OpenXr  ? "openxr (the runtime gives the eyes)"
+                                                          : "cave";
   std::printf("%s (%s): %s\n", d.name.c_str(), type, d.description.c_str());
   std::printf("eye separation %.3f m%s, clip %.3g to %.3g m\n", d.eyeSeparation, d.swapEyes ? " (eyes swapped)" : "",
               d.near, d.far);

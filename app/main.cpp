@@ -18,6 +18,7 @@
 #include "mpscave/sim/Scene.hpp"
 #include "mpscave/vr/Display.hpp"
 #include "mpscave/vr/Errors.hpp"
+#include "mpscave/vr/OpenXr.hpp"
 
 namespace {
 
@@ -192,6 +193,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   } catch (const mpscave::render::GraphicsUnavailable& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 3;
+  } catch (const mpscave::vr::OpenXrUnavailable& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 3;
   } catch (const std::invalid_argument& e) {

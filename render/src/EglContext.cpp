@@ -15,6 +15,7 @@ namespace mpscave::render {
 struct EglContext::Impl {
   EGLDisplay display = EGL_NO_DISPLAY;
   EGLContext context = EGL_NO_CONTEXT;
+  EGLConfig config = nullptr;
   std::string platform;
   ~Impl() {
     if (display == EGL_NO_DISPLAY) return;
@@ -97,6 +98,7 @@ std::string tryDisplay(EglContext::Impl& impl, EGLDisplay display, const std::st
   }
   impl.display = display;
   impl.context = context;
+  impl.config = config;
   impl.platform = platform + " (EGL " + std::to_string(major) + "." + std::to_string(minor) + ")";
   return {};
 }
@@ -161,6 +163,15 @@ EglContext::EglContext(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {
 }
 
 EglContext::~EglContext() = default;
+
+EglContext::NativeHandles EglContext::nativeHandles() const {
+  NativeHandles h;
+  h.display = impl_->display;
+  h.config = impl_->config;
+  h.context = impl_->context;
+  h.getProcAddress = reinterpret_cast<void (*(*)(const char*))()>(&eglGetProcAddress);
+  return h;
+}
 
 void EglContext::makeCurrent() {
   if (!eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, impl_->context))

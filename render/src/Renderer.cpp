@@ -672,4 +672,21 @@ std::vector<Image> Renderer::renderFrame(const std::vector<View>& views,
   return images;
 }
 
+void uploadToTexture(const Image& image, std::uint32_t texture) {
+  // GL's rows go bottom up; the image's go top down.
+  std::vector<std::uint8_t> rows(image.rgba.size());
+  const std::size_t stride = static_cast<std::size_t>(image.width) * 4;
+  for (int y = 0; y < image.height; ++y)
+    std::copy_n(image.rgba.data() + static_cast<std::size_t>(y) * stride, stride,
+                rows.data() + static_cast<std::size_t>(image.height - 1 - y) * stride);
+  glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);  // from client memory, whatever the renderer left bound
+  glBindTexture(GL_TEXTURE_2D, texture);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, image.width, image.height, GL_RGBA, GL_UNSIGNED_BYTE, rows.data());
+  glBindTexture(GL_TEXTURE_2D, 0);
+  if (const GLenum e = glGetError(); e != GL_NO_ERROR)
+    throw std::runtime_error("uploading an image into texture " + std::to_string(texture) + " failed (GL error " +
+                             std::to_string(e) + ")");
+}
+
 }  // namespace mpscave::render

@@ -183,6 +183,8 @@ void readDesktop(const JsonObject& root, Display& d) {
   Display inner = loadDisplay(d.through);
   if (inner.type == DisplayType::Desktop)
     root.fail(root.at("through"), "\"" + through + "\" is itself a desktop display; name a CAVE or HMD file");
+  if (inner.type == DisplayType::OpenXr)
+    root.fail(root.at("through"), "\"" + through + "\" is an OpenXR display (the runtime shows it); name a CAVE or HMD file");
   if (root.has("wall")) {
     const std::string wall = root.text("wall");
     const Screen* s = inner.screen(wall);
@@ -257,16 +259,27 @@ Display parseDisplayJson(const std::string& text, const std::string& file) {
   }
   const JsonObject o(root, "", file,
                      {"version", "type", "name", "description", "stereo", "clip", "walls", "hmd", "output",
-                      "through", "wall", "window"});
+                      "through", "wall", "window", "openxr"});
   o.integer("version", 1, 1);
   Display d;
   d.file = file;
-  const std::string type = o.word("type", {"cave", "hmd", "desktop"});
+  const std::string type = o.word("type", {"cave", "hmd", "desktop", "openxr"});
   readCommon(o, d);
   auto only = [&](std::initializer_list<const char*> keys, const char* forType) {
     for (const char* k : keys)
       if (o.has(k)) o.fail(o.at(k), std::string("not used by a display of type \"") + forType + "\"");
   };
+  if (type == "openxr") {
+    d.type = DisplayType::OpenXr;
+    only({"walls", "hmd", "output", "through", "wall", "window", "stereo"}, "openxr");
+    const JsonObject x = o.object("openxr", {"reference_space", "pixel_scale"});
+    OpenXrDisplay xr;
+    if (x.has("reference_space")) xr.preferStage = x.word("reference_space", {"stage", "local"}) == "stage";
+    if (x.has("pixel_scale")) xr.pixelScale = x.number("pixel_scale", 0.1, 4.0);
+    d.openxr = xr;
+    return d;
+  }
+  only({"openxr"}, type.c_str());
   if (type == "cave") {
     d.type = DisplayType::Cave;
     only({"hmd", "output", "through", "wall", "window"}, "cave");

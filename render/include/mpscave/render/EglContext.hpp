@@ -24,6 +24,15 @@ class EglContext {
 
   /// Makes the context current on the calling thread (it may be used by one thread at a time).
   void makeCurrent();
+  /// The EGL handles (EGLDisplay, EGLConfig or null with EGL_KHR_no_config_context, EGLContext) and
+  /// eglGetProcAddress, as opaque pointers: for an OpenXR runtime's EGL binding (XR_MNDX_egl_enable).
+  struct NativeHandles {
+    void* display = nullptr;
+    void* config = nullptr;
+    void* context = nullptr;
+    void (*(*getProcAddress)(const char*))() = nullptr;
+  };
+  NativeHandles nativeHandles() const;
   /// "platform, GL_VENDOR, GL_RENDERER, GL_VERSION", e.g. for logs and summaries.
   const std::string& description() const { return description_; }
   int maxSamples() const { return maxSamples_; }

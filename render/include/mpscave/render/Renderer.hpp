@@ -8,6 +8,7 @@
 // highlight), multisampled and resolved, then encoded to sRGB.
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -87,5 +88,9 @@ class Renderer {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// Copies an image (sRGB bytes, row 0 at the top) into an existing RGBA texture of its size (an OpenXR
+/// swapchain image), bottom row first as GL stores it. Needs the texture's context current.
+void uploadToTexture(const Image& image, std::uint32_t texture);
 
 }  // namespace mpscave::render

@@ -12,7 +12,14 @@
 
 namespace mpscave::vr {
 
-enum class DisplayType { Cave, Hmd, Desktop };
+enum class DisplayType { Cave, Hmd, Desktop, OpenXr };
+
+/// A live HMD through OpenXR (type "openxr"): the runtime gives the eyes' poses, fields of view and
+/// image sizes; the file chooses the space and scales the images.
+struct OpenXrDisplay {
+  bool preferStage = true;  ///< "reference_space": "stage" (falls back to local) or "local"
+  double pixelScale = 1.0;  ///< of the runtime's recommended size
+};
 
 /// What one screen's output shows of its two eye images.
 enum class StereoMode {
@@ -59,6 +66,7 @@ struct Display {
   DisplayType type = DisplayType::Cave;
   std::vector<Screen> screens;   ///< CAVE: the walls; HMD: one screen named "hmd" (per-eye size)
   std::optional<HmdOptics> hmd;  ///< HMD only
+  std::optional<OpenXrDisplay> openxr;  ///< OpenXR only (no screens: the runtime has the eyes)
   float eyeSeparation = 0.064f;  ///< m; HMD: the IPD
   bool swapEyes = false;
   float near = 0.05f, far = 500.0f;  ///< m
