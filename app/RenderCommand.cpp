@@ -383,15 +383,40 @@ int renderThroughOpenXr(const Content& c, const RenderOptions& o, const vr::Disp
                                "--display assets/displays/hmd.json --offscreen --out DIR");
 #else
   vr::Navigation navigation = startNavigation(c, o);
-  auto context = render::EglContext::create();
-  render::Renderer renderer(*context, settingsFor(c, o));
-  fillRenderer(renderer, c, o);
-  context->makeCurrent();
-  const render::EglContext::NativeHandles h = context->nativeHandles();
   vr::OpenXrSettings xs;
   xs.preferStage = display.openxr->preferStage;
   xs.pixelScale = display.openxr->pixelScale * o.pixelScale;
-  vr::OpenXrSession xr({h.display, h.config, h.context, h.getProcAddress}, xs);
+  vr::OpenXrSession xr(xs);
+  // The runtime's binding decides the context: EGL (Monado), else GLX on the X display (SteamVR).
+  std::unique_ptr<render::GlContext> context;
+  vr::OpenXrGraphics graphics;
+  if (xr.takesEgl()) {
+    auto egl = render::EglContext::create();
+    const auto h = egl->nativeHandles();
+    graphics.display = h.display;
+    graphics.config = h.config;
+    graphics.context = h.context;
+    graphics.getProcAddress = h.getProcAddress;
+    context = std::move(egl);
+  } else {
+    if (!std::getenv("DISPLAY"))
+      throw vr::OpenXrUnavailable("the OpenXR runtime \"" + xr.runtimeName() +
+                                  "\" has no EGL binding (XR_MNDX_egl_enable); its GLX binding needs an X display, "
+                                  "and DISPLAY is unset: run from the desktop session the HMD's compositor runs in");
+    auto glx = render::GlxContext::create();
+    const auto h = glx->nativeHandles();
+    graphics.egl = false;
+    graphics.xDisplay = h.xDisplay;
+    graphics.visualId = h.visualId;
+    graphics.glxFBConfig = h.fbConfig;
+    graphics.glxDrawable = h.drawable;
+    graphics.glxContext = h.context;
+    context = std::move(glx);
+  }
+  render::Renderer renderer(*context, settingsFor(c, o));
+  fillRenderer(renderer, c, o);
+  context->makeCurrent();
+  xr.start(graphics);
   if (!o.quiet)
     std::fprintf(stderr, "openxr: runtime \"%s\", %s space; %s\ncontrollers: left stick moves, right stick turns, "
                  "B (or menu) restarts the scene, A pauses the simulation; quit from the runtime\n",

@@ -7,6 +7,7 @@ pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 find_package(PNG REQUIRED)
 find_package(assimp REQUIRED)
 find_package(glfw3 3.3 REQUIRED)
+find_package(X11 REQUIRED)  # XFree and DisplayString for the GLX context
 
 add_library(mpscave_render STATIC
   surface/BlockRasteriser.cpp
@@ -22,7 +23,7 @@ add_library(mpscave_render STATIC
 target_include_directories(mpscave_render PUBLIC include PRIVATE surface)
 target_link_libraries(mpscave_render
   PUBLIC mpscave_sim Eigen3::Eigen
-  PRIVATE mpscave_warnings TBB::tbb OpenVDB::openvdb PkgConfig::EPOXY PNG::PNG assimp::assimp glfw)
+  PRIVATE mpscave_warnings TBB::tbb OpenVDB::openvdb PkgConfig::EPOXY PNG::PNG assimp::assimp glfw X11::X11)
 # Shaders are read at run time; the source tree's folder is the default (MPSCAVE_SHADERS overrides).
 set_source_files_properties(src/Renderer.cpp PROPERTIES
   COMPILE_DEFINITIONS MPSCAVE_SHADER_DIR="${PROJECT_SOURCE_DIR}/shaders")

@@ -248,7 +248,7 @@ struct TargetBuffer {
 }  // namespace
 
 struct Renderer::Impl {
-  EglContext* context;
+  GlContext* context;
   RenderSettings settings;
   std::string shaderDir;
   Program sky, opaque, depth, water, particles, legend, present;
@@ -467,7 +467,7 @@ struct Renderer::Impl {
   }
 };
 
-Renderer::Renderer(EglContext& context, RenderSettings settings, std::string shaderDir)
+Renderer::Renderer(GlContext& context, RenderSettings settings, std::string shaderDir)
     : impl_(std::make_unique<Impl>()) {
   Impl& r = *impl_;
   r.context = &context;

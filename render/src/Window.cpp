@@ -1,9 +1,13 @@
 #include "mpscave/render/Window.hpp"
 
 #include <epoxy/gl.h>
-// GLFW after epoxy: epoxy provides the GL declarations.
+#include <epoxy/glx.h>
+// GLFW after epoxy: epoxy provides the GL and GLX declarations (its guards keep GL/glx.h out).
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
+#define GLFW_EXPOSE_NATIVE_X11
+#define GLFW_EXPOSE_NATIVE_GLX
+#include <GLFW/glfw3native.h>
 
 #include <cstdlib>
 #include <mutex>
@@ -184,5 +188,59 @@ WindowKeys Window::poll() {
   k.close = key(GLFW_KEY_ESCAPE) > 0 || closeRequested();
   return k;
 }
+
+struct GlxContext::Impl {
+  GLFWwindow* window = nullptr;
+  ~Impl() {
+    if (window) glfwDestroyWindow(window);
+  }
+};
+
+GlxContext::GlxContext(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+GlxContext::~GlxContext() = default;
+
+std::unique_ptr<GlxContext> GlxContext::create() {
+  initialiseGlfw();
+  glfwDefaultWindowHints();
+  glfwWindowHint(GLFW_CONTEXT_CREATION_API, GLFW_NATIVE_CONTEXT_API);  // GLX on X11
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 4);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 5);
+  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+  glfwWindowHint(GLFW_VISIBLE, GLFW_FALSE);
+  auto impl = std::make_unique<Impl>();
+  impl->window = glfwCreateWindow(16, 16, "mpscave (GLX context)", nullptr, nullptr);
+  if (!impl->window)
+    throw GraphicsUnavailable("no GLX context: glfwCreateWindow with an OpenGL 4.5 core GLX context failed (" +
+                              lastGlfwError() + ")");
+  std::unique_ptr<GlxContext> c(new GlxContext(std::move(impl)));
+  GLFWwindow* w = c->impl_->window;
+  glfwMakeContextCurrent(w);
+  Display* display = glfwGetX11Display();
+  GLXContext context = glfwGetGLXContext(w);
+  int fbConfigId = 0, screen = 0;
+  glXQueryContext(display, context, GLX_FBCONFIG_ID, &fbConfigId);
+  glXQueryContext(display, context, GLX_SCREEN, &screen);
+  const int wanted[] = {GLX_FBCONFIG_ID, fbConfigId, None};
+  int count = 0;
+  GLXFBConfig* configs = glXChooseFBConfig(display, screen, wanted, &count);
+  if (!configs || count < 1) throw GraphicsUnavailable("no GLX context: its GLXFBConfig " + std::to_string(fbConfigId) + " was not found");
+  GLXFBConfig config = configs[0];
+  XFree(configs);
+  int visual = 0;
+  glXGetFBConfigAttrib(display, config, GLX_VISUAL_ID, &visual);
+  c->handles_.xDisplay = display;
+  c->handles_.visualId = static_cast<std::uint32_t>(visual);
+  c->handles_.fbConfig = config;
+  c->handles_.drawable = glXGetCurrentDrawable();
+  c->handles_.context = context;
+  glGetIntegerv(GL_MAX_SAMPLES, &c->maxSamples_);
+  c->description_ = std::string("GLX (X display ") + DisplayString(display) + "), " +
+                    reinterpret_cast<const char*>(glGetString(GL_VENDOR)) + ", " +
+                    reinterpret_cast<const char*>(glGetString(GL_RENDERER)) + ", " +
+                    reinterpret_cast<const char*>(glGetString(GL_VERSION));
+  return c;
+}
+
+void GlxContext::makeCurrent() { glfwMakeContextCurrent(impl_->window); }
 
 }  // namespace mpscave::render

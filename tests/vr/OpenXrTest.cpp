@@ -217,3 +217,26 @@ TEST_F(OpenXr, ControllerButtonsRestartTheSceneAndPauseTheSimulation) {
   EXPECT_EQ(summary["frames"].size(), 12u);
   EXPECT_NE(text(dir_ / "xr" / "events.log").find("attached 1"), std::string::npos);
 }
+
+TEST_F(OpenXr, ARuntimeWithoutTheEglBindingGetsAGlxContextOnTheXDisplay) {
+  // Like SteamVR: no XR_MNDX_egl_enable. Under Xvfb the renderer draws with GLX and the images still match.
+  const Result r = run("play " + cache() + " --display " + openxr() + " --frames 3 --out " + (dir_ / "live").string(),
+                       "xvfb-run -a -s '-screen 0 640x480x24' env " + runtime("no_egl"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string events = text(dir_ / "xr" / "events.log");
+  EXPECT_NE(events.find("session 1 glx"), std::string::npos) << events;
+  EXPECT_EQ(events.find("extension XR_MNDX_egl_enable"), std::string::npos) << events;
+  EXPECT_NE(text(dir_ / "live" / "summary.json").find("GLX"), std::string::npos);
+  const Result off = run("play " + cache() + " --display " + std::string(MPSCAVE_VR_TEST_DATA) +
+                         "/xr_test_hmd.json --tracking fixed:0,1.6,0 --frames 1 --out " + (dir_ / "off").string());
+  ASSERT_EQ(off.code, 0) << off.output;
+  const Image submitted = readRaw(dir_ / "xr" / "frame_00002_left.rgba", 320, 336);
+  const Image expected = mpscave::render::readPng((dir_ / "off" / "hmd_left_00000.png").string());
+  EXPECT_GT(luminanceSpread(submitted), 15.0);
+  const auto c = mpscave::render::compareImages(submitted, expected, 6);
+  EXPECT_LE(c.differingFraction, 0.005) << c.differing << " pixels differ, largest " << c.maxDifference;
+  // Without an X display the GLX binding is impossible: said so, exit 3.
+  const Result none = run("play " + cache() + " --display " + openxr() + " --frames 3", "env -u DISPLAY " + runtime("no_egl"));
+  EXPECT_EQ(none.code, 3) << none.output;
+  EXPECT_NE(none.output.find("DISPLAY is unset"), std::string::npos) << none.output;
+}

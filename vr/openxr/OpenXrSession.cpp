@@ -3,9 +3,14 @@
 // space, one sRGB swapchain per eye, frames from xrWaitFrame, views from xrLocateViews, controllers
 // through one action set.
 
-#include <EGL/egl.h>  // the EGL binding's types (XR_USE_PLATFORM_EGL); no EGL call is made here
+#include "mpscave/vr/OpenXr.hpp"  // first: Eigen before X11's macros (Success, None)
+
+#include <EGL/egl.h>  // the bindings' types (XR_USE_PLATFORM_EGL, XR_USE_PLATFORM_XLIB); no EGL or GLX call
+#include <GL/glx.h>
+#include <X11/Xlib.h>
 #define XR_USE_GRAPHICS_API_OPENGL
 #define XR_USE_PLATFORM_EGL
+#define XR_USE_PLATFORM_XLIB
 #include <openxr/openxr.h>
 #include <openxr/openxr_platform.h>
 #include <openxr/openxr_reflection.h>
@@ -15,8 +20,6 @@
 #include <cstdio>
 #include <cstring>
 #include <vector>
-
-#include "mpscave/vr/OpenXr.hpp"
 
 namespace mpscave::vr {
 namespace {
@@ -73,7 +76,7 @@ struct OpenXrSession::Impl {
   XrSpace space = XR_NULL_HANDLE;
   bool stage = false;
   XrSessionState state = XR_SESSION_STATE_UNKNOWN;
-  bool running = false, exitRequested = false, ended = false;
+  bool running = false, exitRequested = false, ended = false, egl = false;
   int sessions = 0;
   std::string runtime;
   struct Eye {
@@ -111,17 +114,17 @@ struct OpenXrSession::Impl {
       return std::any_of(extensions.begin(), extensions.end(),
                          [&](const XrExtensionProperties& e) { return std::strcmp(e.extensionName, name) == 0; });
     };
-    for (const char* needed : {XR_KHR_OPENGL_ENABLE_EXTENSION_NAME, XR_MNDX_EGL_ENABLE_EXTENSION_NAME})
-      if (!has(needed))
-        throw OpenXrUnavailable(std::string("the OpenXR runtime lacks ") + needed +
-                                " (mpscave hands it an EGL OpenGL context)" + kAdvice);
+    if (!has(XR_KHR_OPENGL_ENABLE_EXTENSION_NAME))
+      throw OpenXrUnavailable(std::string("the OpenXR runtime lacks ") + XR_KHR_OPENGL_ENABLE_EXTENSION_NAME +
+                              " (mpscave draws with OpenGL)" + kAdvice);
+    egl = has(XR_MNDX_EGL_ENABLE_EXTENSION_NAME);  // else the Xlib (GLX) binding
     const char* enabled[] = {XR_KHR_OPENGL_ENABLE_EXTENSION_NAME, XR_MNDX_EGL_ENABLE_EXTENSION_NAME};
     XrInstanceCreateInfo info{XR_TYPE_INSTANCE_CREATE_INFO};
     std::snprintf(info.applicationInfo.applicationName, XR_MAX_APPLICATION_NAME_SIZE, "%s",
                   settings.applicationName.c_str());
     std::snprintf(info.applicationInfo.engineName, XR_MAX_ENGINE_NAME_SIZE, "mpscave");
     info.applicationInfo.apiVersion = XR_CURRENT_API_VERSION;
-    info.enabledExtensionCount = 2;
+    info.enabledExtensionCount = egl ? 2 : 1;
     info.enabledExtensionNames = enabled;
     r = xrCreateInstance(&info, &instance);
     if (XR_FAILED(r)) {
@@ -191,15 +194,24 @@ struct OpenXrSession::Impl {
   }
 
   void createSession() {
-    XrGraphicsBindingEGLMNDX binding{XR_TYPE_GRAPHICS_BINDING_EGL_MNDX};
-    binding.getProcAddress = reinterpret_cast<PFNEGLGETPROCADDRESSPROC>(graphics.getProcAddress);
-    binding.display = static_cast<EGLDisplay>(graphics.display);
-    binding.config = static_cast<EGLConfig>(graphics.config);
-    binding.context = static_cast<EGLContext>(graphics.context);
+    XrGraphicsBindingEGLMNDX eglBinding{XR_TYPE_GRAPHICS_BINDING_EGL_MNDX};
+    eglBinding.getProcAddress = reinterpret_cast<PFNEGLGETPROCADDRESSPROC>(graphics.getProcAddress);
+    eglBinding.display = static_cast<EGLDisplay>(graphics.display);
+    eglBinding.config = static_cast<EGLConfig>(graphics.config);
+    eglBinding.context = static_cast<EGLContext>(graphics.context);
+    XrGraphicsBindingOpenGLXlibKHR glxBinding{XR_TYPE_GRAPHICS_BINDING_OPENGL_XLIB_KHR};
+    glxBinding.xDisplay = static_cast<Display*>(graphics.xDisplay);
+    glxBinding.visualid = graphics.visualId;
+    glxBinding.glxFBConfig = static_cast<GLXFBConfig>(graphics.glxFBConfig);
+    glxBinding.glxDrawable = static_cast<GLXDrawable>(graphics.glxDrawable);
+    glxBinding.glxContext = static_cast<GLXContext>(graphics.glxContext);
+    if (graphics.egl != egl)
+      throw std::logic_error(std::string("OpenXrSession::start: the runtime takes ") + (egl ? "EGL" : "GLX") +
+                             " (see takesEgl())");
     XrSessionCreateInfo info{XR_TYPE_SESSION_CREATE_INFO};
-    info.next = &binding;
+    info.next = egl ? static_cast<const void*>(&eglBinding) : static_cast<const void*>(&glxBinding);
     info.systemId = system;
-    check(xrCreateSession(instance, &info, &session), "xrCreateSession(EGL)");
+    check(xrCreateSession(instance, &info, &session), egl ? "xrCreateSession(EGL)" : "xrCreateSession(GLX)");
     ++sessions;
     state = XR_SESSION_STATE_UNKNOWN;
     // Stage space: the water's floor is the user's floor. Local (seated or standing origin) otherwise.
@@ -308,12 +320,22 @@ struct OpenXrSession::Impl {
   }
 };
 
-OpenXrSession::OpenXrSession(const OpenXrGraphics& graphics, const OpenXrSettings& settings)
-    : impl_(std::make_unique<Impl>()) {
-  impl_->graphics = graphics;
+OpenXrSession::OpenXrSession(const OpenXrSettings& settings) : impl_(std::make_unique<Impl>()) {
   impl_->settings = settings;
   try {
     impl_->createInstance();
+  } catch (...) {
+    if (impl_->instance != XR_NULL_HANDLE) xrDestroyInstance(impl_->instance);
+    impl_->instance = XR_NULL_HANDLE;
+    throw;
+  }
+}
+
+bool OpenXrSession::takesEgl() const { return impl_->egl; }
+
+void OpenXrSession::start(const OpenXrGraphics& graphics) {
+  impl_->graphics = graphics;
+  try {
     impl_->createSession();
   } catch (...) {
     impl_->destroySession();

@@ -8,15 +8,18 @@
 // frame submitted (frame_NNNNN_{left,right}.rgba: raw RGBA rows, bottom row first as GL reads them).
 // $MPSCAVE_TEST_XR_SCRIPT: comma-separated "loss_at=N" (session loss after frame N), "exit_at=N" (the user
 // quits from the runtime after frame N), "no_stage" (no stage space), "restart_at=N" (the restart button
-// pressed at frame N), "pause_at=N" (the pause button), "fail_instance" (xrCreateInstance refuses).
+// pressed at frame N), "pause_at=N" (the pause button), "fail_instance" (xrCreateInstance refuses),
+// "no_egl" (no XR_MNDX_egl_enable, like SteamVR: the application must bind a GLX context).
 //
 // Only xrNegotiateLoaderRuntimeInterface is exported; every other entry point is static and reached
 // through xrGetInstanceProcAddr (a runtime's own symbols must not collide with the loader's).
 
-#include <epoxy/egl.h>  // EGL and GL through epoxy, as the application's renderer
+#include <epoxy/egl.h>  // EGL, GLX and GL through epoxy, as the application's renderer
 #include <epoxy/gl.h>
+#include <epoxy/glx.h>
 #define XR_USE_GRAPHICS_API_OPENGL
 #define XR_USE_PLATFORM_EGL
+#define XR_USE_PLATFORM_XLIB
 #include <openxr/openxr.h>
 #include <openxr/openxr_platform.h>
 #include <openxr/openxr_reflection.h>
@@ -67,7 +70,7 @@ struct Swapchain {
 
 struct Script {
   int lossAt = -1, exitAt = -1, restartAt = -1, pauseAt = -1;
-  bool noStage = false, failInstance = false;
+  bool noStage = false, failInstance = false, noEgl = false;
 };
 
 struct Runtime {
@@ -149,10 +152,12 @@ XrResult XRAPI_CALL enumerateInstanceExtensions(const char* layer, uint32_t capa
                                                 XrExtensionProperties* props) {
   if (layer) return XR_ERROR_API_LAYER_NOT_PRESENT;
   const char* names[] = {XR_KHR_OPENGL_ENABLE_EXTENSION_NAME, XR_MNDX_EGL_ENABLE_EXTENSION_NAME};
-  *count = 2;
+  const char* script = std::getenv("MPSCAVE_TEST_XR_SCRIPT");  // read before xrCreateInstance
+  const uint32_t n = script && std::strstr(script, "no_egl") ? 1 : 2;
+  *count = n;
   if (capacity == 0) return XR_SUCCESS;
-  if (capacity < 2) return XR_ERROR_SIZE_INSUFFICIENT;
-  for (int i = 0; i < 2; ++i) {
+  if (capacity < n) return XR_ERROR_SIZE_INSUFFICIENT;
+  for (uint32_t i = 0; i < n; ++i) {
     std::snprintf(props[i].extensionName, XR_MAX_EXTENSION_NAME_SIZE, "%s", names[i]);
     props[i].extensionVersion = 1;
   }
@@ -174,6 +179,7 @@ XrResult XRAPI_CALL createInstance(const XrInstanceCreateInfo* info, XrInstance*
       if (key == "pause_at") r.script.pauseAt = value;
       if (key == "no_stage") r.script.noStage = true;
       if (key == "fail_instance") r.script.failInstance = true;
+      if (key == "no_egl") r.script.noEgl = true;
     }
   }
   if (const char* o = std::getenv("MPSCAVE_TEST_XR_OUT")) {
@@ -183,7 +189,7 @@ XrResult XRAPI_CALL createInstance(const XrInstanceCreateInfo* info, XrInstance*
   if (r.script.failInstance) return XR_ERROR_INITIALIZATION_FAILED;
   for (uint32_t i = 0; i < info->enabledExtensionCount; ++i) {
     const std::string e = info->enabledExtensionNames[i];
-    if (e != XR_KHR_OPENGL_ENABLE_EXTENSION_NAME && e != XR_MNDX_EGL_ENABLE_EXTENSION_NAME)
+    if (e != XR_KHR_OPENGL_ENABLE_EXTENSION_NAME && (e != XR_MNDX_EGL_ENABLE_EXTENSION_NAME || r.script.noEgl))
       return XR_ERROR_EXTENSION_NOT_PRESENT;
     log("extension " + e);
   }
@@ -357,14 +363,25 @@ XrResult XRAPI_CALL getCurrentInteractionProfile(XrSession, XrPath, XrInteractio
 XrResult XRAPI_CALL createSession(XrInstance, const XrSessionCreateInfo* info, XrSession* session) {
   Runtime& r = rt();
   if (r.session) return XR_ERROR_LIMIT_REACHED;
-  const auto* binding = static_cast<const XrGraphicsBindingEGLMNDX*>(info->next);
-  if (!binding || binding->type != XR_TYPE_GRAPHICS_BINDING_EGL_MNDX || !binding->display || !binding->context)
+  const auto* base = static_cast<const XrBaseInStructure*>(info->next);
+  std::string binding;
+  if (base && base->type == XR_TYPE_GRAPHICS_BINDING_EGL_MNDX && !r.script.noEgl) {
+    const auto* egl = static_cast<const XrGraphicsBindingEGLMNDX*>(info->next);
+    if (!egl->display || !egl->context || eglGetCurrentContext() != egl->context) return XR_ERROR_GRAPHICS_DEVICE_INVALID;
+    binding = "egl";
+  } else if (base && base->type == XR_TYPE_GRAPHICS_BINDING_OPENGL_XLIB_KHR) {
+    const auto* glx = static_cast<const XrGraphicsBindingOpenGLXlibKHR*>(info->next);
+    if (!glx->xDisplay || !glx->glxContext || glXGetCurrentContext() != glx->glxContext ||
+        glXGetCurrentDrawable() != glx->glxDrawable || glx->visualid == 0 || !glx->glxFBConfig)
+      return XR_ERROR_GRAPHICS_DEVICE_INVALID;
+    binding = "glx";
+  } else {
     return XR_ERROR_GRAPHICS_DEVICE_INVALID;
-  if (eglGetCurrentContext() != binding->context) return XR_ERROR_GRAPHICS_DEVICE_INVALID;
+  }
   r.session = true;
   r.exitRequested = false;
   ++r.sessions;
-  log("session " + std::to_string(r.sessions) + " egl");
+  log("session " + std::to_string(r.sessions) + " " + binding);
   setState(XR_SESSION_STATE_IDLE);
   setState(XR_SESSION_STATE_READY);
   *session = sessionHandle();

@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "mpscave/render/GlContext.hpp"
+
 namespace mpscave::render {
 
 /// No usable EGL display or GL 4.5 context: the message names the EGL call and the reason, and what to try.
@@ -14,16 +16,15 @@ class GraphicsUnavailable : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-class EglContext {
+class EglContext final : public GlContext {
  public:
   /// Creates the context and makes it current on the calling thread. Throws GraphicsUnavailable.
   static std::unique_ptr<EglContext> create();
-  ~EglContext();
+  ~EglContext() override;
   EglContext(const EglContext&) = delete;
   EglContext& operator=(const EglContext&) = delete;
 
-  /// Makes the context current on the calling thread (it may be used by one thread at a time).
-  void makeCurrent();
+  void makeCurrent() override;
   /// The EGL handles (EGLDisplay, EGLConfig or null with EGL_KHR_no_config_context, EGLContext) and
   /// eglGetProcAddress, as opaque pointers: for an OpenXR runtime's EGL binding (XR_MNDX_egl_enable).
   struct NativeHandles {
@@ -33,9 +34,8 @@ class EglContext {
     void (*(*getProcAddress)(const char*))() = nullptr;
   };
   NativeHandles nativeHandles() const;
-  /// "platform, GL_VENDOR, GL_RENDERER, GL_VERSION", e.g. for logs and summaries.
-  const std::string& description() const { return description_; }
-  int maxSamples() const { return maxSamples_; }
+  const std::string& description() const override { return description_; }
+  int maxSamples() const override { return maxSamples_; }
 
   struct Impl;  // EGL handles, defined in EglContext.cpp
 

@@ -1,6 +1,6 @@
 #pragma once
 // The frame renderer: water mesh, static scene meshes, a ground and a sky, or a particle view, drawn into
-// off-screen targets for a list of views. Owns every GL object it uses; needs a current EglContext.
+// off-screen targets for a list of views. Owns every GL object it uses; needs a GlContext (EGL off-screen, or GLX).
 //
 // Per frame: the meshes are uploaded when they changed and the sun's shadow map is drawn once; per view:
 // the opaque pass (sky, ground, meshes), the water's back faces (thickness), the water's front faces
@@ -20,7 +20,7 @@
 
 namespace mpscave::render {
 
-class EglContext;
+class GlContext;
 
 /// A static mesh of the scene (tank, room, furniture) with one colour.
 struct SceneMesh {
@@ -61,7 +61,7 @@ class Renderer {
  public:
   /// Loads and compiles the shaders from `shaderDir` (default: defaultShaderDirectory()). Throws
   /// std::runtime_error naming the shader file and the compiler's log.
-  Renderer(EglContext& context, RenderSettings settings, std::string shaderDir = {});
+  Renderer(GlContext& context, RenderSettings settings, std::string shaderDir = {});
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;

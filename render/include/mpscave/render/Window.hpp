@@ -4,9 +4,11 @@
 // only place GLFW is used. The window has its own GL context, released after every call, so the
 // renderer's EGL context can be made current in between.
 
+#include <cstdint>
 #include <memory>
 #include <string>
 
+#include "mpscave/render/GlContext.hpp"
 #include "mpscave/render/Image.hpp"
 
 namespace mpscave::render {
@@ -55,6 +57,41 @@ class Window {
   void draw(const Image& image, unsigned buffer);
   std::unique_ptr<Impl> impl_;
   bool quadBuffered_ = false;
+};
+
+/// An OpenGL 4.5 core context through GLX on the X display (a hidden GLFW window with the native context
+/// API), for OpenXR runtimes without an EGL binding (SteamVR), which take GLX handles. The renderer draws
+/// with it like with an EglContext. Throws GraphicsUnavailable without an X display or GLX 4.5.
+class GlxContext final : public GlContext {
+ public:
+  static std::unique_ptr<GlxContext> create();
+  ~GlxContext() override;
+  GlxContext(const GlxContext&) = delete;
+  GlxContext& operator=(const GlxContext&) = delete;
+
+  void makeCurrent() override;
+  const std::string& description() const override { return description_; }
+  int maxSamples() const override { return maxSamples_; }
+
+  /// Display*, the visual id, GLXFBConfig, GLXDrawable and GLXContext as opaque values (XR_KHR_opengl_enable's
+  /// Xlib binding).
+  struct NativeHandles {
+    void* xDisplay = nullptr;
+    std::uint32_t visualId = 0;
+    void* fbConfig = nullptr;
+    unsigned long drawable = 0;
+    void* context = nullptr;
+  };
+  NativeHandles nativeHandles() const { return handles_; }
+
+  struct Impl;
+
+ private:
+  explicit GlxContext(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+  NativeHandles handles_;
+  std::string description_;
+  int maxSamples_ = 1;
 };
 
 }  // namespace mpscave::render

@@ -3,7 +3,8 @@
 // user's runtime: Monado, SteamVR, ...). vr/openxr/OpenXrSession.cpp is the only file that includes
 // OpenXR headers; this one hands out the project's own types only.
 //
-// The application's EGL context is given to the runtime (XR_KHR_opengl_enable with XR_MNDX_egl_enable);
+// The application's EGL context is given to the runtime (XR_KHR_opengl_enable with XR_MNDX_egl_enable),
+// or for runtimes without the EGL binding (SteamVR) a GLX context on the X display (the Xlib binding);
 // the session follows the specification's lifecycle (ready -> begin, stopping -> end, loss pending ->
 // a new session, exiting -> done); frames are timed by xrWaitFrame, views located for the predicted
 // display time in the stage space (local where there is none) and drawn through the project's one
@@ -28,12 +29,21 @@ class OpenXrUnavailable : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// The application's EGL context (render::EglContext::nativeHandles), current on the calling thread.
+/// The application's GL context, current on the calling thread: EGL (render::EglContext::nativeHandles) or
+/// GLX (render::GlxContext::nativeHandles).
 struct OpenXrGraphics {
+  bool egl = true;
+  // EGL
   void* display = nullptr;
   void* config = nullptr;
   void* context = nullptr;
   void (*(*getProcAddress)(const char*))() = nullptr;
+  // GLX
+  void* xDisplay = nullptr;
+  std::uint32_t visualId = 0;
+  void* glxFBConfig = nullptr;
+  unsigned long glxDrawable = 0;
+  void* glxContext = nullptr;
 };
 
 struct OpenXrSettings {
@@ -67,8 +77,12 @@ struct OpenXrControls {
 
 class OpenXrSession {
  public:
-  /// Creates the instance, finds the HMD system and creates the session. Throws OpenXrUnavailable.
-  OpenXrSession(const OpenXrGraphics& graphics, const OpenXrSettings& settings);
+  /// Creates the instance and finds the HMD system. Throws OpenXrUnavailable.
+  explicit OpenXrSession(const OpenXrSettings& settings);
+  /// The runtime takes an EGL context (XR_MNDX_egl_enable); else it needs GLX.
+  bool takesEgl() const;
+  /// Creates the session on the application's context. Throws OpenXrUnavailable.
+  void start(const OpenXrGraphics& graphics);
   ~OpenXrSession();
   OpenXrSession(const OpenXrSession&) = delete;
   OpenXrSession& operator=(const OpenXrSession&) = delete;
