@@ -18,6 +18,7 @@
 #include "mpscave/render/Surface.hpp"
 #include "mpscave/sim/Errors.hpp"
 #include "mpscave/sim/Simulation.hpp"
+#include "mpscave/vr/Display.hpp"
 
 namespace mpscave::app {
 
@@ -297,6 +298,9 @@ int runRunCommand(const RunOptions& o) {
   r.scene = o.scene;
   r.window = !o.offscreen;
   if (o.offscreen && r.out.empty()) throw std::invalid_argument("--offscreen needs --out DIR");
+  if (o.offscreen && vr::loadDisplay(r.display).type == vr::DisplayType::OpenXr)
+    throw std::invalid_argument(r.display + ": an OpenXR display is live (drop --offscreen); for off-screen images "
+                                "of the HMD's views use --display assets/displays/hmd.json");
   std::unique_ptr<tbb::global_control> threads;
   if (o.threads > 0)
     threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,

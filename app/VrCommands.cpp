@@ -27,6 +27,11 @@ int runDisplayCommand(const DisplayOptions& o) {
                      : d.type == vr::DisplayType::OpenXr  ? "openxr (the runtime gives the eyes)"
                                                           : "cave";
   std::printf("%s (%s): %s\n", d.name.c_str(), type, d.description.c_str());
+  if (d.openxr) {
+    std::printf("%s space preferred, %.2fx the runtime's image size, clip %.3g to %.3g m\n",
+                d.openxr->preferStage ? "stage" : "local", d.openxr->pixelScale, d.near, d.far);
+    return 0;
+  }
   std::printf("eye separation %.3f m%s, clip %.3g to %.3g m\n", d.eyeSeparation, d.swapEyes ? " (eyes swapped)" : "",
               d.near, d.far);
   if (d.windowSize) std::printf("window %dx%d\n", d.windowSize->first, d.windowSize->second);

@@ -194,11 +194,10 @@ TEST_F(OpenXr, NoRuntimeOrARefusingOneExitsWith3AndSaysWhatToDo) {
   r = run("play " + cache() + " --display " + openxr() + " --frames 2", runtime("fail_instance"));
   EXPECT_EQ(r.code, 3) << r.output;
   EXPECT_NE(r.output.find("xrCreateInstance failed: XR_ERROR_INITIALIZATION_FAILED"), std::string::npos) << r.output;
-  // An OpenXR display cannot be rendered off-screen: it names the HMD display instead.
-  r = run("play " + cache() + " --display " + openxr() + " --out " + (dir_ / "x").string() + " --frames 1 --speed 1");
-  (void)r;
-  r = run("render --snapshot none.vtu --display " + openxr() + " --out " + (dir_ / "y").string());
+  // An OpenXR display is not for off-screen frames: the message names the HMD display instead.
+  r = run("run " + (dir_ / "scene.json").string() + " --display " + openxr() + " --offscreen --out " + (dir_ / "y").string());
   EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("an OpenXR display is live"), std::string::npos) << r.output;
 }
 
 TEST_F(OpenXr, ControllerButtonsRestartTheSceneAndPauseTheSimulation) {
