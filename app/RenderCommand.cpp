@@ -476,9 +476,7 @@ int renderThroughOpenXr(const Content& c, const RenderOptions& o, const vr::Disp
         targets.push_back({eye.width, eye.height});
       }
       const auto drawStart = Clock::now();
-      const std::vector<render::Image> images = renderer.renderFrame(views, targets);
-      context->makeCurrent();
-      for (std::size_t e = 0; e < 2; ++e) render::uploadToTexture(images[e], f.eyes[e].texture);
+      renderer.renderFrameInto(views, targets, {f.eyes[0].texture, f.eyes[1].texture});
       ms = msSince(drawStart);
       renderMs += ms;
     }

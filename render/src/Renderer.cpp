@@ -621,8 +621,7 @@ std::pair<float, float> Renderer::particleRange() const {
   return {impl_->rangeMin, impl_->rangeMax};
 }
 
-std::vector<Image> Renderer::renderFrame(const std::vector<View>& views,
-                                         const std::vector<TargetSize>& sizes) {
+void Renderer::drawFrame(const std::vector<View>& views, const std::vector<TargetSize>& sizes) {
   Impl& r = *impl_;
   r.context->makeCurrent();
   // Targets: one RGBA8 colour texture each, cleared.
@@ -656,6 +655,11 @@ std::vector<Image> Renderer::renderFrame(const std::vector<View>& views,
     r.presentPass(v, r.targets[static_cast<std::size_t>(v.target)]);
   }
   gl::check("rendering a frame");
+}
+
+std::vector<Image> Renderer::renderFrame(const std::vector<View>& views, const std::vector<TargetSize>& sizes) {
+  drawFrame(views, sizes);
+  Impl& r = *impl_;
   // Read back, rows top first.
   std::vector<Image> images;
   for (const TargetBuffer& b : r.targets) {
@@ -672,21 +676,19 @@ std::vector<Image> Renderer::renderFrame(const std::vector<View>& views,
   return images;
 }
 
-void uploadToTexture(const Image& image, std::uint32_t texture) {
-  // GL's rows go bottom up; the image's go top down.
-  std::vector<std::uint8_t> rows(image.rgba.size());
-  const std::size_t stride = static_cast<std::size_t>(image.width) * 4;
-  for (int y = 0; y < image.height; ++y)
-    std::copy_n(image.rgba.data() + static_cast<std::size_t>(y) * stride, stride,
-                rows.data() + static_cast<std::size_t>(image.height - 1 - y) * stride);
-  glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);  // from client memory, whatever the renderer left bound
-  glBindTexture(GL_TEXTURE_2D, texture);
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-  glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, image.width, image.height, GL_RGBA, GL_UNSIGNED_BYTE, rows.data());
-  glBindTexture(GL_TEXTURE_2D, 0);
-  if (const GLenum e = glGetError(); e != GL_NO_ERROR)
-    throw std::runtime_error("uploading an image into texture " + std::to_string(texture) + " failed (GL error " +
-                             std::to_string(e) + ")");
+void Renderer::renderFrameInto(const std::vector<View>& views, const std::vector<TargetSize>& sizes,
+                               const std::vector<std::uint32_t>& textures) {
+  if (textures.size() != sizes.size())
+    throw std::invalid_argument("renderFrameInto: " + std::to_string(textures.size()) + " textures for " +
+                                std::to_string(sizes.size()) + " targets");
+  drawFrame(views, sizes);
+  // On the GPU: the encoded targets into the textures (RGBA8 and SRGB8_ALPHA8 copy as the same bits).
+  for (std::size_t t = 0; t < textures.size(); ++t) {
+    const TargetBuffer& b = impl_->targets[t];
+    glCopyImageSubData(b.colour.get(), GL_TEXTURE_2D, 0, 0, 0, 0, textures[t], GL_TEXTURE_2D, 0, 0, 0, 0, b.width,
+                       b.height, 1);
+  }
+  gl::check("copying the frame into the textures");
 }
 
 }  // namespace mpscave::render

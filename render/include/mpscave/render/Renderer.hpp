@@ -81,16 +81,18 @@ class Renderer {
 
   /// Draws every view into its target and returns one image per target.
   std::vector<Image> renderFrame(const std::vector<View>& views, const std::vector<TargetSize>& targets);
+  /// The same frame copied on the GPU into existing textures, one per target, of the targets' sizes and an
+  /// RGBA8 or SRGB8_ALPHA8 format (OpenXR swapchain images): no read back. Bottom row first, as GL stores
+  /// it; the bytes are those renderFrame returns.
+  void renderFrameInto(const std::vector<View>& views, const std::vector<TargetSize>& targets,
+                       const std::vector<std::uint32_t>& textures);
 
   const RenderSettings& settings() const;
 
  private:
+  void drawFrame(const std::vector<View>& views, const std::vector<TargetSize>& targets);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-/// Copies an image (sRGB bytes, row 0 at the top) into an existing RGBA texture of its size (an OpenXR
-/// swapchain image), bottom row first as GL stores it. Needs the texture's context current.
-void uploadToTexture(const Image& image, std::uint32_t texture);
 
 }  // namespace mpscave::render
