@@ -239,7 +239,9 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* 
     for (std::size_t i = 0; i < windows.size(); ++i)
       std::fprintf(stderr, "window \"%s\": %dx%d, %s\n", display.screens[i].name.c_str(), windows[i]->size().first,
                    windows[i]->size().second, windows[i]->quadBuffered() ? "quad-buffered stereo" : "no quad-buffer");
-    if (o.window) std::fprintf(stderr, "keys: W/S/A/D move, Q/E turn, arrow keys move the head, Escape quits\n");
+    if (o.window)
+      std::fprintf(stderr, "keys: W/S/A/D move, Q/E turn, arrow keys move the head, Escape quits; mouse: drag to turn, "
+                           "wheel to move\n");
   }
 
   nlohmann::json frames = nlohmann::json::array();
@@ -283,7 +285,10 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* 
     if (!windows.empty()) {
       const render::WindowKeys keys = windows.front()->poll();
       if (keys.close) break;
-      navigation.move(keys.forward, keys.right, keys.turn, dt, vr::NavigationSettings{});
+      const vr::NavigationSettings ns;
+      navigation.move(keys.forward, keys.right, keys.turn, dt, ns);
+      // The mouse: the wheel's metres and the drag's degrees as one step of the keyboard's rates.
+      navigation.move(keys.wheelForward / ns.speed, 0.0f, keys.dragTurn / ns.turnRate, 1.0, ns);
       headOffset += Eigen::Vector3f(keys.headRight, 0.0f, -keys.headForward) * static_cast<float>(dt);
     }
     const auto poseTime = Clock::now();

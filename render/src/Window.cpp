@@ -58,6 +58,9 @@ struct Window::Impl {
   GLFWwindow* window = nullptr;
   GLuint texture = 0, framebuffer = 0;
   int textureWidth = 0, textureHeight = 0;
+  double lastX = 0, lastY = 0;  // cursor at the last poll
+  bool dragging = false;
+  double wheel = 0;  // scroll steps since the last poll
 };
 
 std::unique_ptr<Window> Window::open(const WindowOptions& o) {
@@ -91,6 +94,10 @@ std::unique_ptr<Window> Window::open(const WindowOptions& o) {
   if (o.positioned && !o.fullscreen) glfwSetWindowPos(w, o.x, o.y);
   auto impl = std::make_unique<Impl>();
   impl->window = w;
+  glfwSetWindowUserPointer(w, impl.get());
+  glfwSetScrollCallback(w, [](GLFWwindow* window, double, double y) {
+    static_cast<Impl*>(glfwGetWindowUserPointer(window))->wheel += y;
+  });
   {
     CurrentContext current(w);
     glfwSwapInterval(1);
@@ -186,6 +193,16 @@ WindowKeys Window::poll() {
   k.headRight = key(GLFW_KEY_RIGHT) - key(GLFW_KEY_LEFT);
   k.headForward = key(GLFW_KEY_UP) - key(GLFW_KEY_DOWN);
   k.close = key(GLFW_KEY_ESCAPE) > 0 || closeRequested();
+  Impl& m = *impl_;
+  double x = 0, y = 0;
+  glfwGetCursorPos(w, &x, &y);
+  const bool held = glfwGetMouseButton(w, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
+  if (held && m.dragging) k.dragTurn = static_cast<float>(-(x - m.lastX) * 0.25);  // drag right: turn right
+  m.dragging = held;
+  m.lastX = x;
+  m.lastY = y;
+  k.wheelForward = static_cast<float>(m.wheel * 0.25);
+  m.wheel = 0;
   return k;
 }
 

@@ -1,7 +1,13 @@
 // Desktop windows (run under Xvfb by ctest): an image shown in a window is what the window shows, pixel
-// for pixel; other sizes are letterboxed; the renderer's EGL context and the window's take turns.
+// for pixel; other sizes are letterboxed; the renderer's EGL context and the window's take turns; the
+// mouse (driven by xdotool through the X server's XTEST extension) turns and moves the viewer.
 
 #include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <string>
+#include <thread>
 
 #include "mpscave/render/Camera.hpp"
 #include "mpscave/render/EglContext.hpp"
@@ -75,6 +81,49 @@ TEST(Window, RendererAndWindowTakeTurns) {
   if (!w->quadBuffered()) {
     EXPECT_THROW(w->showStereo(pattern(64, 48), pattern(64, 48)), std::logic_error);
   }
+}
+
+TEST(Window, MouseDragTurnsAndTheWheelMoves) {
+  WindowOptions o;
+  o.width = 200;
+  o.height = 150;
+  o.positioned = true;
+  o.title = "mpscave mouse test";
+  auto w = Window::open(o);
+  w->show(pattern(200, 150));
+  auto xdotool = [](const std::string& args) {
+    return std::system(("xdotool " + args + " > /dev/null 2>&1").c_str());
+  };
+  auto settle = [&] {  // let the X server deliver the events
+    WindowKeys k;
+    for (int i = 0; i < 20; ++i) {
+      const WindowKeys p = w->poll();
+      k.dragTurn += p.dragTurn;
+      k.wheelForward += p.wheelForward;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return k;
+  };
+  // No window manager under Xvfb: the pointer is put over the window's middle, which gets its events.
+  ASSERT_EQ(xdotool("search --sync --name 'mpscave mouse test'"), 0) << "xdotool is missing, or the window";
+  ASSERT_EQ(xdotool("mousemove --window $(xdotool search --name 'mpscave mouse test' | head -1) 100 75"), 0);
+  settle();
+  // Drag 40 pixels to the right with the left button held: a turn to the right (negative), 10 degrees.
+  xdotool("mousedown 1");
+  settle();
+  xdotool("mousemove_relative -- 40 0");
+  const WindowKeys drag = settle();
+  xdotool("mouseup 1");
+  settle();
+  EXPECT_NEAR(drag.dragTurn, -10.0f, 0.5f);
+  // Moving without the button turns nothing.
+  xdotool("mousemove_relative -- -40 0");
+  EXPECT_NEAR(settle().dragTurn, 0.0f, 1e-6f);
+  // Two wheel steps away (button 4): 0.5 m forward; one toward you (button 5): back 0.25 m.
+  xdotool("click 4 click 4");
+  EXPECT_NEAR(settle().wheelForward, 0.5f, 1e-6f);
+  xdotool("click 5");
+  EXPECT_NEAR(settle().wheelForward, -0.25f, 1e-6f);
 }
 
 }  // namespace

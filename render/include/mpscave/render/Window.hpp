@@ -23,10 +23,13 @@ struct WindowOptions {
   bool quadBuffer = false;  ///< ask for a stereo (quad-buffered) framebuffer; falls back to a normal one
 };
 
-/// Keys the viewer uses: WASD move, Q/E turn, arrow keys move the simulated head, Escape closes.
+/// Keys the viewer uses: WASD move, Q/E turn, arrow keys move the simulated head, Escape closes; the mouse:
+/// dragging with the left button held turns, the wheel moves forward and back.
 struct WindowKeys {
   float forward = 0, right = 0, turn = 0;  ///< -1..1 (turn: left positive)
   float headRight = 0, headForward = 0;    ///< -1..1
+  float dragTurn = 0;                      ///< degrees since the last poll (left positive): 0.25 per pixel dragged
+  float wheelForward = 0;                  ///< metres since the last poll: 0.25 per wheel step away from you
   bool close = false;
 };
 
