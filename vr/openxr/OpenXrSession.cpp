@@ -16,6 +16,8 @@
 #include <openxr/openxr_reflection.h>
 
 #include <algorithm>
+#include <chrono>
+#include <thread>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -304,12 +306,23 @@ struct OpenXrSession::Impl {
         check(xrEndSession(session), "xrEndSession");
         running = false;
         break;
-      case XR_SESSION_STATE_LOSS_PENDING:
-        // The runtime lost the session (HMD unplugged, compositor restarted): a new one when it can.
+      case XR_SESSION_STATE_LOSS_PENDING: {
+        // The runtime lost the session (HMD unplugged, compositor restarted): a new one once the HMD is
+        // back (xrGetSystem succeeds again), for up to 30 s.
         std::fprintf(stderr, "openxr: session lost; starting a new one\n");
         destroySession();
+        XrSystemGetInfo hmd{XR_TYPE_SYSTEM_GET_INFO};
+        hmd.formFactor = XR_FORM_FACTOR_HEAD_MOUNTED_DISPLAY;
+        XrResult r = XR_ERROR_FORM_FACTOR_UNAVAILABLE;
+        for (int tries = 0; tries < 150; ++tries) {
+          r = xrGetSystem(instance, &hmd, &system);
+          if (r != XR_ERROR_FORM_FACTOR_UNAVAILABLE) break;
+          std::this_thread::sleep_for(std::chrono::milliseconds(200));
+        }
+        check(r, "xrGetSystem after the session was lost (the HMD did not come back in 30 s)");
         createSession();
         break;
+      }
       case XR_SESSION_STATE_EXITING:
         destroySession();
         ended = true;
