@@ -1,5 +1,6 @@
 # Tests of the mpscave binary: exit codes, messages, output files.
 add_executable(mpscave_app_tests SimulateCommandTest.cpp)
+target_include_directories(mpscave_app_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
 target_link_libraries(mpscave_app_tests PRIVATE mpscave_warnings GTest::gtest_main)
 target_compile_definitions(mpscave_app_tests PRIVATE MPSCAVE_BINARY="$<TARGET_FILE:mpscave>"
                                                      MPSCAVE_ASSETS="${MPSCAVE_ASSETS}")
@@ -12,7 +13,7 @@ gtest_discover_tests(mpscave_app_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 3
 
 # Scene meshes as solids (app/SceneGeometry.cpp with the sim and render layers) and the CAVE golden image.
 add_executable(mpscave_scene_tests SceneGeometryTest.cpp ${PROJECT_SOURCE_DIR}/app/SceneGeometry.cpp)
-target_include_directories(mpscave_scene_tests PRIVATE ${PROJECT_SOURCE_DIR}/app)
+target_include_directories(mpscave_scene_tests PRIVATE ${PROJECT_SOURCE_DIR}/app ${PROJECT_SOURCE_DIR}/tests/common)
 target_link_libraries(mpscave_scene_tests PRIVATE mpscave_sim mpscave_render mpscave_warnings GTest::gtest_main TBB::tbb)
 target_compile_definitions(mpscave_scene_tests PRIVATE MPSCAVE_BINARY="$<TARGET_FILE:mpscave>"
                                                        MPSCAVE_ASSETS="${MPSCAVE_ASSETS}"

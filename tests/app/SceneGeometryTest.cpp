@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "RunBinary.hpp"
 #include "SceneGeometry.hpp"
 #include "mpscave/render/Image.hpp"
 #include "mpscave/sim/Errors.hpp"
@@ -105,19 +106,6 @@ TEST(SceneGeometry, BadMeshesAreNamedByTheirPointer) {
   EXPECT_EQ(pointerOf("garbage.obj", message), "/meshes/0/file");
 }
 
-namespace {
-
-int runBinary(const std::string& arguments, std::string& output) {
-  FILE* pipe = popen((std::string(MPSCAVE_BINARY) + " " + arguments + " 2>&1").c_str(), "r");
-  if (!pipe) return -1;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) output += buffer.data();
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-}  // namespace
-
 // dam_break_3d at t = 0.05 s through cave4 with the default head, the floor wall's left eye (the channel
 // lies on the floor screen, 0.6 m in front of the viewer's feet): golden image
 // tests/app/golden/dam_break_3d_cave4.png (tolerance 8 per channel, at most 1 % of pixels off: the water
@@ -125,11 +113,10 @@ int runBinary(const std::string& arguments, std::string& output) {
 // MPSCAVE_UPDATE_GOLDENS=1 rewrites it (scripts/update-goldens).
 TEST(SceneGolden, DamBreak3dOnCave4) {
   const fs::path out = scratch("golden_cave4");
-  std::string output;
-  const int code = runBinary("run " + asset("scenes/dam_break_3d.json") + " --display " + asset("displays/cave4.json") +
-                                 " --offscreen --frames 2 --fps 20 --pixel-scale 0.6 --threads 2 --out " + out.string(),
-                             output);
-  ASSERT_EQ(code, 0) << output;
+  const test::Result r = test::run("run " + asset("scenes/dam_break_3d.json") + " --display " +
+                                    asset("displays/cave4.json") +
+                                    " --offscreen --frames 2 --fps 20 --pixel-scale 0.6 --threads 2 --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
   const render::Image image = render::readPng((out / "floor_left_00001.png").string());
   const std::string golden = std::string(MPSCAVE_APP_GOLDEN_DIR) + "/dam_break_3d_cave4.png";
   if (const char* update = std::getenv("MPSCAVE_UPDATE_GOLDENS"); update && std::string(update) == "1") {

@@ -9,27 +9,14 @@
 #include <fstream>
 #include <sstream>
 
+#include "RunBinary.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string output;  // stdout and stderr
-};
-
-Result run(const std::string& arguments, const std::string& environment = "") {
-  const std::string command = (environment.empty() ? "" : environment + " ") + std::string(MPSCAVE_BINARY) +
-                              " " + arguments + " 2>&1";
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using mpscave::test::Result;
+using mpscave::test::run;
 
 class SimulateCommand : public ::testing::Test {
  protected:

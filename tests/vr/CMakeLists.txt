@@ -18,6 +18,7 @@ target_compile_options(mpscave_test_xr_runtime PRIVATE -Wall -Wextra -Wno-missin
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/mpscave_test_xr_runtime.json CONTENT
 "{\"file_format_version\": \"1.0.0\", \"runtime\": {\"name\": \"mpscave test runtime\", \"library_path\": \"$<TARGET_FILE:mpscave_test_xr_runtime>\"}}\n")
 add_executable(mpscave_openxr_tests OpenXrTest.cpp)
+target_include_directories(mpscave_openxr_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
 target_link_libraries(mpscave_openxr_tests PRIVATE mpscave_render mpscave_warnings GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(mpscave_openxr_tests PRIVATE MPSCAVE_BINARY="$<TARGET_FILE:mpscave>"
                                                         MPSCAVE_ASSETS="${MPSCAVE_ASSETS}"

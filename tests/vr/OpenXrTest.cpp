@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "RunBinary.hpp"
 #include "mpscave/render/Image.hpp"
 
 namespace fs = std::filesystem;
@@ -21,22 +22,8 @@ using mpscave::render::Image;
 
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string output;
-};
-
-Result run(const std::string& arguments, const std::string& environment = "") {
-  const std::string command = environment + " " + std::string(MPSCAVE_BINARY) + " " + arguments + " 2>&1";
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using mpscave::test::Result;
+using mpscave::test::run;
 
 std::string text(const fs::path& p) {
   std::stringstream s;
