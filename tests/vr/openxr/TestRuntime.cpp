@@ -24,6 +24,8 @@
 #include <openxr/openxr_platform.h>
 #include <openxr/openxr_reflection.h>
 
+#include <dlfcn.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -707,6 +709,10 @@ xrNegotiateLoaderRuntimeInterface(const XrNegotiateLoaderInfo* loader, XrNegotia
       !request || request->structType != kStructRuntimeRequest || request->structSize != sizeof(XrNegotiateRuntimeRequest))
     return XR_ERROR_INITIALIZATION_FAILED;
   if (loader->minInterfaceVersion > 1 || loader->maxInterfaceVersion < 1) return XR_ERROR_INITIALIZATION_FAILED;
+  // Stay loaded after the loader's dlclose, so that sanitizers can still name what this library allocated.
+  Dl_info self{};
+  if (dladdr(reinterpret_cast<void*>(&getInstanceProcAddr), &self) && self.dli_fname)
+    dlopen(self.dli_fname, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
   request->runtimeInterfaceVersion = 1;
   request->runtimeApiVersion = XR_CURRENT_API_VERSION;
   request->getInstanceProcAddr = getInstanceProcAddr;
