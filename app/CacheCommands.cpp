@@ -102,7 +102,7 @@ class CacheFrames final : public WaterFrames {
     // The scene's meshes, when its file is still where the bake read it.
     const std::string scene = meta.value("scene", std::string());
     if (!scene.empty() && std::filesystem::exists(scene)) {
-      statics_ = loadSceneGeometry(sim::loadScene(scene)).statics;
+      statics_ = sceneStatics(sim::loadScene(scene));
     } else if (!scene.empty()) {
       std::fprintf(stderr, "warning: %s: the scene %s is gone; playing the water without its meshes\n",
                    path.c_str(), scene.c_str());

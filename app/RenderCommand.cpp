@@ -205,9 +205,15 @@ std::vector<std::unique_ptr<render::Window>> openWindows(const vr::Display& disp
   return windows;
 }
 
-int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* water = nullptr,
+/// The last water frame not after time `at` (s of the frames' own clock).
+std::size_t waterFrameAt(const WaterFrames& water, double at) {
+  std::size_t k = 0;
+  while (k + 1 < water.count() && water.time(k + 1) <= at) ++k;
+  return k;
+}
+
+int renderThroughDisplay(const Content& c, const RenderOptions& o, vr::Display display, WaterFrames* water = nullptr,
                          double speed = 1.0) {
-  vr::Display display = vr::loadDisplay(o.display);
   if (display.type == vr::DisplayType::OpenXr)
     throw std::invalid_argument(o.display + ": an OpenXR display shows a live run (mpscave run SCENE --display " +
                                 o.display + "); for images of the HMD's views use --display assets/displays/hmd.json");
@@ -273,7 +279,7 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, WaterFrames* 
       } else {
         const double at = water->time(0) + speed * t;
         if (at > water->time(water->count() - 1) + 1e-9 && o.frames <= 0) break;  // played to the end
-        while (k + 1 < water->count() && water->time(k + 1) <= at) ++k;
+        k = waterFrameAt(*water, at);
       }
       if (k != shownWater) {
         renderer.setWater(water->mesh(k));
@@ -453,8 +459,7 @@ int renderThroughOpenXr(const Content& c, const RenderOptions& o, const vr::Disp
         xr.requestExit();
         exitAsked = true;
       }
-      std::size_t k = 0;
-      while (k + 1 < water->count() && water->time(k + 1) <= at) ++k;
+      const std::size_t k = waterFrameAt(*water, at);
       if (k != shownWater) {
         renderer.setWater(water->mesh(k));
         shownWater = k;
@@ -526,7 +531,8 @@ int renderThroughOpenXr(const Content& c, const RenderOptions& o, const vr::Disp
 
 int renderWaterFrames(const RenderOptions& o, WaterFrames& water, double speed) {
   if (water.count() == 0) throw std::invalid_argument("no frames to play");
-  const bool openxr = vr::loadDisplay(o.display).type == vr::DisplayType::OpenXr;  // the HMD shows it
+  vr::Display display = vr::loadDisplay(o.display);
+  const bool openxr = display.type == vr::DisplayType::OpenXr;  // the HMD shows it
   if (o.out.empty() && !o.window && !openxr) throw std::invalid_argument("give --out (a folder), --window, or both");
   if (render::hasSuffix(o.out, ".png")) throw std::invalid_argument("--out " + o.out + ": a folder");
   Content c;  // nothing to load: renderThroughDisplay reads the display and tracking before the GPU starts
@@ -534,23 +540,23 @@ int renderWaterFrames(const RenderOptions& o, WaterFrames& water, double speed) 
   c.box = water.bounds();
   c.viewer = water.viewer();
   c.statics = water.statics();
-  const vr::Display display = vr::loadDisplay(o.display);
-  if (display.type == vr::DisplayType::OpenXr) return renderThroughOpenXr(c, o, display, &water, speed);
-  return renderThroughDisplay(c, o, &water, speed);
+  if (openxr) return renderThroughOpenXr(c, o, display, &water, speed);
+  return renderThroughDisplay(c, o, std::move(display), &water, speed);
 }
 
 int runRenderCommand(const RenderOptions& o) {
   if (o.window && o.display.empty()) throw std::invalid_argument("--window shows a display: give --display too");
   if (o.out.empty() && !o.window) throw std::invalid_argument("--out is required (a .png, or a folder with --display)");
+  std::optional<vr::Display> display;
   if (!o.display.empty()) {
     if (render::hasSuffix(o.out, ".png"))
       throw std::invalid_argument("--out " + o.out + ": with --display, --out is a folder");
     // Load everything that can be wrong before the GPU starts.
-    vr::loadDisplay(o.display);
+    display = vr::loadDisplay(o.display);
     vr::openTracking(o.tracking == "dtrack" || o.tracking.rfind("dtrack:", 0) == 0 ? "fixed" : o.tracking);
   }
   const Content content = loadContent(o);
-  return o.display.empty() ? renderOneView(content, o) : renderThroughDisplay(content, o);
+  return o.display.empty() ? renderOneView(content, o) : renderThroughDisplay(content, o, std::move(*display));
 }
 
 }  // namespace mpscave::app

@@ -20,6 +20,9 @@ struct SceneGeometry {
 /// scene file and /meshes/N for a mesh that cannot be read or encloses no volume.
 SceneGeometry loadSceneGeometry(const sim::Scene& scene);
 
+/// Only what the display draws (no level sets): for playing a baked cache.
+std::vector<render::SceneMesh> sceneStatics(const sim::Scene& scene);
+
 /// The simulation of a scene with its meshes as solids.
 std::unique_ptr<sim::Simulation> createSimulation(const sim::Scene& scene, const SceneGeometry& geometry);
 std::unique_ptr<sim::Simulation> createSimulation(const sim::Scene& scene);
