@@ -623,7 +623,6 @@ void MpsSimulation<Dim>::predict(double dt) {
   xStar_.resize(n);
   vStar_.resize(n);
   const double nu = scene_.nu;
-  if (nu > 0) collectPairs(x_);
   parallelFor(n, [&](std::size_t i) {
     if (type_[i] != ParticleType::Fluid) {
       xStar_[i] = x_[i];
@@ -637,8 +636,8 @@ void MpsSimulation<Dim>::predict(double dt) {
     }
     Vec acc = gravity_;
     if (nu > 0)
-      acc += nu *
-             Ops::template laplacian<Vec>(i, type_, v_, pairs(i), k_.n0Laplacian, k_.lambda, kPressureTypes);
+      acc += nu * Ops::template laplacian<Vec>(i, type_, x_, v_, neighbours(i), reLap_, k_.n0Laplacian, k_.lambda,
+                                               kPressureTypes);
     vStar_[i] = v_[i] + dt * acc;
     xStar_[i] = x_[i] + dt * vStar_[i];
   });

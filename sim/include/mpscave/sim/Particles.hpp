@@ -165,6 +165,24 @@ struct Operators {
     return sum * (2.0 * Dim / (lambda * n0));
   }
 
+  /// The same Laplacian straight from candidate neighbours and positions, for a single use at one set of
+  /// positions (viscosity at U[n]), where collecting pairs first would cost more than it saves. Sums in
+  /// candidate order, as laplacian() over collectPairs() does, so the two agree to the last bit.
+  template <class T>
+  static T laplacian(std::size_t i, const std::vector<ParticleType>& type, const std::vector<Vec>& x,
+                     const std::vector<T>& phi, NeighbourRange candidates, double re, double n0, double lambda,
+                     TypeMask mask) {
+    const double re2 = re * re;
+    T sum = phi[i] - phi[i];
+    for (std::uint32_t j : candidates) {
+      if (!(maskOf(type[j]) & mask)) continue;
+      const double r2 = (x[j] - x[i]).squaredNorm();
+      if (r2 >= re2 || r2 == 0.0) continue;
+      sum += (phi[j] - phi[i]) * weight(std::sqrt(r2), re);
+    }
+    return sum * (2.0 * Dim / (lambda * n0));
+  }
+
   /// Offset of the neighbours' centroid (within the gradient radius) from particle i: free-surface test.
   static Vec centroidOffset(const std::vector<ParticleType>& type, Pairs pairs, TypeMask mask = kAllTypes) {
     Vec sum = Vec::Zero();
