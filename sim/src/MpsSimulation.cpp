@@ -183,15 +183,21 @@ class MpsSimulation final : public Simulation {
   bool inflowActive(const Inflow& in) const { return time_ >= in.start - 1e-12 && time_ < in.end; }
   Vec drivenVelocity(std::size_t i) const { return scene_.inflows[driven_[i] - 1].velocity.template head<Dim>(); }
   double chooseTimeStep() const;
-  /// Sorts the particles into cell order and lists neighbours. `predicted`: by and at the predicted
-  /// positions U* (inviscid scenes: process 1 needs no neighbours, so the lists only have to cover the
-  /// collision's small moves); else at U[n], with a skin for the whole step.
-  void sortAndListNeighbours(double dt, bool predicted);
+  /// Sorts the particles into cell order at the predicted positions U* and lists their neighbours there
+  /// with a thin skin: every operator after process 1 works at U* (the collisions' small moves are
+  /// checked against the skin in step()).
+  void sortAndListNeighbours();
+  /// Viscosity needs the neighbours at U[n]: the lists of the previous step serve when nothing has moved
+  /// further since they were built than their skin allows, and no particle was added or removed; else
+  /// they are built again at U[n].
+  /// Returns true if it had to build them.
+  bool listForViscosity(bool particlesChanged);
   void predict(double dt);
   void collide(double dt);
   void computeSourceAndSurface(double dt);
-  void assignPressureRoles(StepReport& report);
   void assemble(double dt);
+  /// Takes the unknowns out that no Dirichlet particle reaches (after assemble); true if it took any.
+  bool excludeClustersWithoutDirichlet(StepReport& report);
   void solve(StepReport& report);
   void correct(double dt);
   void checkState() const;
@@ -211,10 +217,7 @@ class MpsSimulation final : public Simulation {
   NeighbourRange neighbours(std::size_t i) const { return nb_.of(i); }
   /// Collects the pairs of every fluid and wall particle at `positions` (within the larger radius).
   void collectPairs(const std::vector<Vec>& positions);
-  PairRange<Dim> pairs(std::size_t i) const {
-    const Pair<Dim>* first = pairs_.data() + nb_.offsets[i];
-    return {first, first + pairCount_[i]};
-  }
+  PairRange<Dim> pairs(std::size_t i) const { return {pairs_, nb_.offsets[i], pairCount_[i]}; }
   [[noreturn]] void fail(std::size_t i, const std::string& quantity, const std::string& detail) const {
     throw SimulationFailure(step_ + 1, time_, i == kNone ? SimulationFailure::kNoParticle : id_[i], quantity,
                             detail);
@@ -229,8 +232,9 @@ class MpsSimulation final : public Simulation {
   /// (wall centres l0/2 behind the surface, water l0/2 in front) for surfaces between sites, and a layer
   /// for thin parts.
   static constexpr double kSolidMargin = 0.25;
-  /// Typical skin (in l0) of the lists built at U* in inviscid scenes, which cover the collisions' moves:
-  /// the grid's cells are sized for it; the skin itself adapts (predictedSkin_).
+  /// Typical skin (in l0) of the lists built at U*, which cover the collisions' moves (and, in viscous
+  /// scenes, the correction's until the next step's viscosity): the grid's cells are sized for it; the
+  /// skin itself adapts (predictedSkin_).
   static constexpr double kPredictedSkin = 0.2;
 
   Scene scene_;
@@ -242,6 +246,8 @@ class MpsSimulation final : public Simulation {
   std::unique_ptr<NeighbourGrid<Dim>> grid_;
   NeighbourLists nb_;
   double listRadius_ = 0.0;
+  bool listsBuilt_ = false;
+  std::vector<Vec> listPositions_;  // where the lists were built (viscous scenes)
   std::unique_ptr<PressureSolver> solver_;
 
   // Particle state, stored in cell order (re-sorted every step).
@@ -260,12 +266,13 @@ class MpsSimulation final : public Simulation {
   // Work arrays of one step.
   std::vector<Vec> xStar_, vStar_, dv_;
   std::vector<double> source_, rhoStar_;
-  std::vector<Pair<Dim>> pairs_;  // pairs of i at nb_.offsets[i] .. + pairCount_[i]
+  PairStore<Dim> pairs_;  // pairs of i at nb_.offsets[i] .. + pairCount_[i]
   std::vector<std::uint32_t> pairCount_;
   enum class Role : std::uint8_t { Unknown, Dirichlet, Excluded };
   std::vector<Role> role_;  // in this step's pressure system
   std::vector<int> row_;    // unknown index, or -1
   std::vector<std::uint32_t> rowParticle_;
+  std::vector<std::uint8_t> touchesDirichlet_;  // per row: a Dirichlet particle in Laplacian reach
   SparseMatrix a_;
   Eigen::VectorXd b_, solution_;
   std::vector<std::uint32_t> order_;
@@ -301,9 +308,8 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
   const Vec margin = Vec::Constant(reMax_ + 2 * l0_);
   // Cells of half the largest list radius: fewer candidates per particle than cells of the full radius,
   // and a cell order closer to lexicographic, which the incomplete Cholesky factor likes (fewer iterations).
-  // Inviscid scenes list at U* with a thin skin (sortAndListNeighbours), so their cells are smaller.
-  const double skin = scene.nu == 0.0 ? kPredictedSkin * l0_ : 0.5 * l0_;
-  grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - margin, domainMax_ + margin, 0.5 * (reMax_ + skin));
+  grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - margin, domainMax_ + margin,
+                                               0.5 * (reMax_ + kPredictedSkin * l0_));
   solver_ = makePressureSolver(scene.solver, scene.tolerance, scene.maxIterations);
   inflowTravel_.assign(scene.inflows.size(), l0_);  // the first layer is due when an inflow starts
   generateParticles(solids);
@@ -571,10 +577,10 @@ double MpsSimulation<Dim>::chooseTimeStep() const {
 }
 
 template <int Dim>
-void MpsSimulation<Dim>::sortAndListNeighbours(double dt, bool predicted) {
+void MpsSimulation<Dim>::sortAndListNeighbours() {
   PhaseTimer timer(times_, PhaseTimes::Neighbours);
   // Re-sort all particle arrays into cell order.
-  grid_->computeOrder(predicted ? xStar_ : x_, order_);
+  grid_->computeOrder(xStar_, order_);
   // Into scratch arrays kept from step to step, then swapped: no allocation (and no fresh pages) per step.
   auto permute = [&](auto& v, auto& scratch) {
     scratch.resize(v.size());
@@ -587,19 +593,26 @@ void MpsSimulation<Dim>::sortAndListNeighbours(double dt, bool predicted) {
   permute(rho_, scratchDouble_);
   permute(type_, scratchType_);
   permute(id_, scratchId_);
-  if (predicted) {
-    permute(xStar_, scratchVec_);
-    permute(vStar_, scratchVec_);
-    permute(driven_, scratchType2_);
-    listRadius_ = reMax_ + predictedSkin_ * l0_;  // step() checks the collisions' moves against it
-    grid_->buildLists(xStar_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
-    return;
+  permute(xStar_, scratchVec_);
+  permute(vStar_, scratchVec_);
+  permute(driven_, scratchType2_);
+  listRadius_ = reMax_ + predictedSkin_ * l0_;
+  grid_->buildLists(xStar_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
+  listsBuilt_ = true;
+  if (scene_.nu > 0) listPositions_ = xStar_;
+}
+
+template <int Dim>
+bool MpsSimulation<Dim>::listForViscosity(bool particlesChanged) {
+  if (listsBuilt_ && !particlesChanged) {
+    const double moved = std::sqrt(parallelMax(
+        x_.size(), [&](std::size_t i) { return (x_[i] - listPositions_[i]).squaredNorm(); }));
+    if (reLap_ + 2.0 * moved < listRadius_) return false;
   }
-  // The list radius covers the pairs that can come within reach during this step.
-  const double vmax = std::sqrt(parallelMax(x_.size(), [&](std::size_t i) { return v_[i].squaredNorm(); }));
-  const double skin = std::clamp(2.5 * dt * (vmax + dt * gravity_.norm()), 0.05 * l0_, 0.5 * l0_);
-  listRadius_ = reMax_ + skin;
+  PhaseTimer timer(times_, PhaseTimes::Neighbours);
+  listRadius_ = reLap_;
   grid_->buildLists(x_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
+  return true;
 }
 
 template <int Dim>
@@ -609,9 +622,8 @@ void MpsSimulation<Dim>::collectPairs(const std::vector<Vec>& positions) {
   pairCount_.assign(x_.size(), 0);
   parallelFor(x_.size(), [&](std::size_t i) {
     if (!(maskOf(type_[i]) & kPressureTypes)) return;
-    Pair<Dim>* first = pairs_.data() + nb_.offsets[i];
-    Pair<Dim>* last = Ops::collectPairs(i, positions, neighbours(i), reGrad_, reLap_, first);
-    pairCount_[i] = static_cast<std::uint32_t>(last - first);
+    pairCount_[i] = static_cast<std::uint32_t>(
+        Ops::collectPairs(i, positions, neighbours(i), reGrad_, reLap_, pairs_, nb_.offsets[i]));
   });
 }
 
@@ -684,15 +696,16 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
   const bool needGradient =
       scene_.source != PressureSource::Density || scene_.densityEstimate == DensityEstimate::Deformation;
   collectPairs(xStar_);
+  role_.resize(n);
   parallelFor(n, [&](std::size_t i) {
+    role_[i] = Role::Excluded;
     if (type_[i] == ParticleType::Dummy) {
       n_[i] = n0;
       surface_[i] = 0;
       return;
     }
     const PairRange<Dim> nb = pairs(i);
-    if (nb.first == nb.last &&
-        type_[i] == ParticleType::Wall) {  // far from water, no list: not in the system
+    if (nb.empty() && type_[i] == ParticleType::Wall) {  // far from water, no list: not in the system
       n_[i] = n0;
       surface_[i] = 0;
       return;
@@ -702,6 +715,12 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
     // section 4). Wall particles sit on a lattice: their number density alone is reliable.
     surface_[i] = n_[i] < beta * n0 &&
                   (type_[i] != ParticleType::Fluid || Ops::centroidOffset(type_, nb).norm() > offsetLimit);
+    // Role in the pressure system. Surface particles are Dirichlet (P = 0; this includes wall particles
+    // above the water line). Wall particles with no fluid within the Laplacian radius take no part, like
+    // dummies: they touch no fluid operator.
+    bool wet = type_[i] == ParticleType::Fluid;
+    for (const auto& q : nb) wet = wet || (type_[q.j] == ParticleType::Fluid && q.wLaplacian > 0.0);
+    role_[i] = surface_[i] ? Role::Dirichlet : wet ? Role::Unknown : Role::Excluded;
     double divergence = 0.0, rhoStar = rho0 * n_[i] / n0;
     if (needGradient) {
       const Mat g = Ops::velocityGradient(i, type_, vStar_, nb, n0, kPressureTypes);
@@ -728,50 +747,35 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
 }
 
 template <int Dim>
-void MpsSimulation<Dim>::assignPressureRoles(StepReport& report) {
-  // Roles in this step's pressure system. Surface particles are Dirichlet (P = 0). Wall particles with
-  // no fluid within the Laplacian radius take no part, like dummies: they touch no fluid operator.
-  const std::size_t n = x_.size();
-  role_.assign(n, Role::Excluded);
-  parallelFor(n, [&](std::size_t i) {
-    if (type_[i] == ParticleType::Dummy) return;
-    if (surface_[i]) {  // includes wall particles above the water line: they are at P = 0 too
-      role_[i] = Role::Dirichlet;
-      return;
-    }
-    if (type_[i] == ParticleType::Wall) {
-      bool wet = false;
-      for (const auto& q : pairs(i)) wet = wet || (type_[q.j] == ParticleType::Fluid && q.wLaplacian > 0.0);
-      if (!wet) return;
-    }
-    role_[i] = Role::Unknown;
-  });
-  if (scene_.compressibility > 0) return;
-  // A cluster of unknowns with no Dirichlet particle in Laplacian reach makes the matrix singular:
-  // find the clusters reached from Dirichlet-adjacent rows; the rest get P = 0, are reported, not solved.
+bool MpsSimulation<Dim>::excludeClustersWithoutDirichlet(StepReport& report) {
+  // A cluster of unknowns with no Dirichlet particle in Laplacian reach makes the matrix singular. Walk
+  // the matrix's couplings from the rows next to a Dirichlet particle; the rows not reached get P = 0,
+  // are reported and leave the system (they couple to no other row, so the rest stays as it is).
+  const auto rows = static_cast<std::size_t>(a_.rows());
   std::vector<std::uint32_t> queue;
-  std::vector<std::uint8_t> reached(n, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (role_[i] != Role::Unknown) continue;
-    for (const auto& q : pairs(i))
-      if (role_[q.j] == Role::Dirichlet && q.wLaplacian > 0.0) {
-        reached[i] = 1;
-        queue.push_back(static_cast<std::uint32_t>(i));
-        break;
+  std::vector<std::uint8_t> reached(rows, 0);
+  for (std::size_t r = 0; r < rows; ++r)
+    if (touchesDirichlet_[r]) {
+      reached[r] = 1;
+      queue.push_back(static_cast<std::uint32_t>(r));
+    }
+  const int* outer = a_.outerIndexPtr();
+  const int* inner = a_.innerIndexPtr();
+  for (std::size_t k = 0; k < queue.size() && queue.size() < rows; ++k)
+    for (int q = outer[queue[k]]; q < outer[queue[k] + 1]; ++q)
+      if (!reached[static_cast<std::size_t>(inner[q])]) {
+        reached[static_cast<std::size_t>(inner[q])] = 1;
+        queue.push_back(static_cast<std::uint32_t>(inner[q]));
       }
-  }
-  for (std::size_t k = 0; k < queue.size(); ++k)
-    for (const auto& q : pairs(queue[k]))
-      if (role_[q.j] == Role::Unknown && !reached[q.j] && q.wLaplacian > 0.0) {
-        reached[q.j] = 1;
-        queue.push_back(q.j);
-      }
-  for (std::size_t i = 0; i < n; ++i)
-    if (role_[i] == Role::Unknown && !reached[i]) {
+  if (queue.size() == rows) return false;
+  for (std::size_t r = 0; r < rows; ++r)
+    if (!reached[r]) {
+      const std::uint32_t i = rowParticle_[r];
       role_[i] = Role::Excluded;
       p_[i] = 0.0;
       ++report.isolatedParticles;
     }
+  return true;
 }
 
 template <int Dim>
@@ -805,19 +809,24 @@ void MpsSimulation<Dim>::assemble(double dt) {
   int* inner = a_.innerIndexPtr();
   double* value = a_.valuePtr();
   b_.resize(static_cast<Eigen::Index>(rows));
+  touchesDirichlet_.resize(rows);
   solution_.resize(static_cast<Eigen::Index>(rows));
   parallelFor(rows, [&](std::size_t r) {
     const std::size_t i = rowParticle_[r];
     int q = outer[r];
     int diagonalAt = -1;
     double diagonal = diagonalShift;
+    bool dirichlet = false;
     // Pairs come in increasing index order (cell order), so columns stay sorted.
     for (const auto& pair : pairs(i)) {
       const std::uint32_t j = pair.j;
       const double w = pair.wLaplacian;
       if (role_[j] == Role::Excluded || w <= 0.0) continue;
       diagonal += c * w;
-      if (row_[j] < 0) continue;  // Dirichlet neighbour: P = 0
+      if (row_[j] < 0) {  // Dirichlet neighbour: P = 0
+        dirichlet = true;
+        continue;
+      }
       if (diagonalAt < 0 && static_cast<std::size_t>(row_[j]) > r) diagonalAt = q++;
       inner[q] = row_[j];
       value[q++] = -c * w;
@@ -825,6 +834,7 @@ void MpsSimulation<Dim>::assemble(double dt) {
     if (diagonalAt < 0) diagonalAt = q++;
     inner[diagonalAt] = static_cast<int>(r);
     value[diagonalAt] = diagonal;
+    touchesDirichlet_[r] = dirichlet;
     b_[static_cast<Eigen::Index>(r)] = -source_[i];
     solution_[static_cast<Eigen::Index>(r)] = p_[i];  // warm start from the previous pressure
   });
@@ -922,35 +932,32 @@ StepReport MpsSimulation<Dim>::step(double limit) {
   double dt = chooseTimeStep();
   if (limit < std::numeric_limits<double>::infinity())
     dt = limit / std::max(1.0, std::ceil(limit / dt - 1e-6));
-  const bool inviscid = scene_.nu == 0.0;
-  if (inviscid) {  // process 1 is gravity alone: list at U*, where every later operator works
-    markDriven();
-    predict(dt);
-    sortAndListNeighbours(dt, true);
-  } else {
-    sortAndListNeighbours(dt, false);
-    markDriven();
-    predict(dt);
-  }
+  markDriven();
+  // A rebuild for the viscosity when only the moves were too long (not a changed particle set) says the
+  // skin is short, as a rebuild after the collisions does.
+  const bool particlesChanged = report.emitted > 0 || report.removed > 0;
+  bool skinShort = scene_.nu > 0 && listForViscosity(particlesChanged) && listsBuilt_ && !particlesChanged;
+  predict(dt);
+  sortAndListNeighbours();
   collide(dt);
   {
-    // The lists hold pairs within listRadius_ where they were built (U[n], or U* before the collisions);
-    // rebuild at U* if particles moved further than the skin since.
-    const double moved = std::sqrt(parallelMax(x_.size(), [&](std::size_t i) {
-      return inviscid ? dt * dt * dv_[i].squaredNorm() : (xStar_[i] - x_[i]).squaredNorm();
-    }));
+    // The lists hold the pairs within listRadius_ at U* before the collisions: rebuild if the collisions
+    // moved particles further than the skin. The skin widens after a step that had to rebuild
+    // (splashing flows move particles further in their collisions) and narrows slowly while none has to.
+    const double moved =
+        dt * std::sqrt(parallelMax(x_.size(), [&](std::size_t i) { return dv_[i].squaredNorm(); }));
     if (reMax_ + 2.0 * moved > listRadius_) {
       PhaseTimer timer(times_, PhaseTimes::Neighbours);
       listRadius_ = reMax_ + 2.0 * moved + 0.01 * l0_;
-      grid_->buildLists(inviscid ? xStar_ : x_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
-      report.neighbourListRebuilt = true;
+      grid_->buildLists(xStar_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
+      if (scene_.nu > 0) listPositions_ = xStar_;
+      report.neighbourListRebuilt = skinShort = true;
     }
-    if (inviscid)
-      predictedSkin_ = report.neighbourListRebuilt ? std::min(0.5, 1.5 * predictedSkin_) : std::max(0.05, 0.98 * predictedSkin_);
+    predictedSkin_ = skinShort ? std::min(0.5, 1.5 * predictedSkin_) : std::max(0.05, 0.98 * predictedSkin_);
   }
   computeSourceAndSurface(dt);
-  assignPressureRoles(report);
   assemble(dt);
+  if (scene_.compressibility == 0.0 && excludeClustersWithoutDirichlet(report)) assemble(dt);
   solve(report);
   correct(dt);
   checkState();

@@ -14,16 +14,16 @@ using namespace mpscave::sim;
 namespace {
 
 template <int Dim>
-std::vector<Pair<Dim>> pairsOf(const test::Lattice<Dim>& lattice, std::size_t i, double re, double reLap) {
-  std::vector<Pair<Dim>> out(lattice.lists.of(i).last - lattice.lists.of(i).first);
-  auto* last = Operators<Dim>::collectPairs(i, lattice.x, lattice.lists.of(i), re, reLap, out.data());
-  out.resize(last - out.data());
+PairStore<Dim> pairsOf(const test::Lattice<Dim>& lattice, std::size_t i, double re, double reLap) {
+  PairStore<Dim> out;
+  out.resize(static_cast<std::size_t>(lattice.lists.of(i).last - lattice.lists.of(i).first));
+  out.resize(Operators<Dim>::collectPairs(i, lattice.x, lattice.lists.of(i), re, reLap, out, 0));
   return out;
 }
 
 template <int Dim>
-PairRange<Dim> rangeOf(const std::vector<Pair<Dim>>& v) {
-  return {v.data(), v.data() + v.size()};
+PairRange<Dim> rangeOf(const PairStore<Dim>& v) {
+  return {v, 0, v.size()};
 }
 
 template <int Dim>

@@ -67,23 +67,62 @@ struct NeighbourRange {
   const std::uint32_t* end() const { return last; }
 };
 
-/// One neighbour j of a particle i within the Laplacian radius, with what every operator needs:
-/// collected once per step and position set, then read by all operators.
+/// One neighbour j of a particle i within the larger radius, as the operators read it.
 template <int Dim>
-struct Pair {
-  Eigen::Matrix<double, Dim, 1> r;  ///< x_j - x_i, m
-  double r2;                        ///< |r|^2, m^2
-  double wGradient;                 ///< w(|r|) with re_gradient (0 beyond it)
-  double wLaplacian;                ///< w(|r|) with re_laplacian
+struct PairRef {
+  const Eigen::Matrix<double, Dim, 1>& r;  ///< x_j - x_i, m
+  double wGradient;                        ///< w(|r|) with re_gradient (0 beyond it)
+  double wLaplacian;                       ///< w(|r|) with re_laplacian (0 beyond it)
   std::uint32_t j;
 };
 
+/// The pairs of a range of particles, collected once per step and position set and then read by every
+/// operator, stored column by column: a pass that needs only j and the Laplacian weight (the matrix
+/// assembly) reads 12 bytes a pair, not the 48 of a whole record.
+template <int Dim>
+struct PairStore {
+  std::vector<Eigen::Matrix<double, Dim, 1>> r;
+  std::vector<double> wGradient, wLaplacian;
+  std::vector<std::uint32_t> j;
+  std::size_t size() const { return j.size(); }
+  void resize(std::size_t n) {
+    r.resize(n);
+    wGradient.resize(n);
+    wLaplacian.resize(n);
+    j.resize(n);
+  }
+};
+
+/// Pairs first .. first + count of a PairStore; iterates as PairRef.
 template <int Dim>
 struct PairRange {
-  const Pair<Dim>* first;
-  const Pair<Dim>* last;
-  const Pair<Dim>* begin() const { return first; }
-  const Pair<Dim>* end() const { return last; }
+  const Eigen::Matrix<double, Dim, 1>* r;
+  const double* wGradient;
+  const double* wLaplacian;
+  const std::uint32_t* j;
+  std::size_t count;
+
+  PairRange(const PairStore<Dim>& store, std::size_t first, std::size_t n)
+      : r(store.r.data() + first),
+        wGradient(store.wGradient.data() + first),
+        wLaplacian(store.wLaplacian.data() + first),
+        j(store.j.data() + first),
+        count(n) {}
+  struct Iterator {
+    const PairRange* range;
+    std::size_t k;
+    PairRef<Dim> operator*() const {
+      return {range->r[k], range->wGradient[k], range->wLaplacian[k], range->j[k]};
+    }
+    Iterator& operator++() {
+      ++k;
+      return *this;
+    }
+    bool operator!=(const Iterator& o) const { return k != o.k; }
+  };
+  Iterator begin() const { return {this, 0}; }
+  Iterator end() const { return {this, count}; }
+  bool empty() const { return count == 0; }
 };
 
 /// The MPS operators at particle i over its pairs of the types in `mask` (docs/method.md section 3).
@@ -93,19 +132,23 @@ struct Operators {
   using Mat = Eigen::Matrix<double, Dim, Dim>;
   using Pairs = PairRange<Dim>;
 
-  /// Writes the pairs of i among `candidates` that lie within max(reGradient, reLaplacian) to `out`
-  /// (in candidate order); returns the end. Radii in metres.
-  static Pair<Dim>* collectPairs(std::size_t i, const std::vector<Vec>& x, NeighbourRange candidates,
-                                 double reGradient, double reLaplacian, Pair<Dim>* out) {
+  /// Writes the pairs of i among `candidates` that lie within max(reGradient, reLaplacian) to `out` from
+  /// index `at` on (in candidate order; `out` has room for all candidates); returns how many. Radii in m.
+  static std::size_t collectPairs(std::size_t i, const std::vector<Vec>& x, NeighbourRange candidates,
+                                  double reGradient, double reLaplacian, PairStore<Dim>& out, std::size_t at) {
     const double reach2 = std::pow(std::max(reGradient, reLaplacian), 2);
+    std::size_t k = at;
     for (std::uint32_t j : candidates) {
       const Vec r = x[j] - x[i];
       const double r2 = r.squaredNorm();
       if (r2 >= reach2 || r2 == 0.0) continue;
       const double d = std::sqrt(r2);
-      *out++ = Pair<Dim>{r, r2, weight(d, reGradient), weight(d, reLaplacian), j};
+      out.r[k] = r;
+      out.wGradient[k] = weight(d, reGradient);
+      out.wLaplacian[k] = weight(d, reLaplacian);
+      out.j[k++] = j;
     }
-    return out;
+    return k - at;
   }
 
   /// n_i = sum_j w(|r_ij|), gradient radius.
@@ -123,7 +166,7 @@ struct Operators {
     Vec g = Vec::Zero();
     for (const auto& q : pairs)
       if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0)
-        g += (phi[q.j] - phiRef) * (q.wGradient / q.r2) * q.r;
+        g += (phi[q.j] - phiRef) * (q.wGradient / q.r.squaredNorm()) * q.r;
     return g * (Dim / n0);
   }
 
@@ -141,7 +184,7 @@ struct Operators {
   static Mat correctionMatrix(const std::vector<ParticleType>& type, Pairs pairs, double n0, TypeMask mask) {
     Mat m = Mat::Zero();
     for (const auto& q : pairs)
-      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) m += (q.wGradient / q.r2) * q.r * q.r.transpose();
+      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) m += (q.wGradient / q.r.squaredNorm()) * q.r * q.r.transpose();
     return m * (Dim / n0);
   }
 
@@ -151,7 +194,7 @@ struct Operators {
     Mat g = Mat::Zero();
     for (const auto& q : pairs)
       if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0)
-        g += (v[q.j] - v[i]) * ((q.wGradient / q.r2) * q.r.transpose());
+        g += (v[q.j] - v[i]) * ((q.wGradient / q.r.squaredNorm()) * q.r.transpose());
     return g * (Dim / n0);
   }
 
