@@ -196,8 +196,8 @@ class MpsSimulation final : public Simulation {
   void collide(double dt);
   void computeSourceAndSurface(double dt);
   void assemble(double dt);
-  /// Takes the unknowns out that no Dirichlet particle reaches (after assemble); true if it took any.
-  bool excludeClustersWithoutDirichlet(StepReport& report);
+  /// Sets P = 0 for the unknowns that no Dirichlet particle reaches (after assemble).
+  void excludeClustersWithoutDirichlet(StepReport& report);
   void solve(StepReport& report);
   void correct(double dt);
   void checkState() const;
@@ -584,7 +584,7 @@ void MpsSimulation<Dim>::sortAndListNeighbours() {
   // Into scratch arrays kept from step to step, then swapped: no allocation (and no fresh pages) per step.
   auto permute = [&](auto& v, auto& scratch) {
     scratch.resize(v.size());
-    for (std::size_t k = 0; k < order_.size(); ++k) scratch[k] = v[order_[k]];
+    parallelFor(order_.size(), [&](std::size_t k) { scratch[k] = v[order_[k]]; }, 4096);
     v.swap(scratch);
   };
   permute(x_, scratchVec_);
@@ -597,7 +597,7 @@ void MpsSimulation<Dim>::sortAndListNeighbours() {
   permute(vStar_, scratchVec_);
   permute(driven_, scratchType2_);
   listRadius_ = reMax_ + predictedSkin_ * l0_;
-  grid_->buildLists(xStar_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
+  grid_->buildLists(xStar_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall), true);
   listsBuilt_ = true;
   if (scene_.nu > 0) listPositions_ = xStar_;
 }
@@ -747,10 +747,11 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
 }
 
 template <int Dim>
-bool MpsSimulation<Dim>::excludeClustersWithoutDirichlet(StepReport& report) {
+void MpsSimulation<Dim>::excludeClustersWithoutDirichlet(StepReport& report) {
   // A cluster of unknowns with no Dirichlet particle in Laplacian reach makes the matrix singular. Walk
-  // the matrix's couplings from the rows next to a Dirichlet particle; the rows not reached get P = 0,
-  // are reported and leave the system (they couple to no other row, so the rest stays as it is).
+  // the matrix's couplings from the rows next to a Dirichlet particle; the rows not reached get P = 0
+  // (their rows become the identity's, with a zero right-hand side: they couple to no reached row, so
+  // the rest of the system stays as it is) and are reported.
   const auto rows = static_cast<std::size_t>(a_.rows());
   std::vector<std::uint32_t> queue;
   std::vector<std::uint8_t> reached(rows, 0);
@@ -767,15 +768,18 @@ bool MpsSimulation<Dim>::excludeClustersWithoutDirichlet(StepReport& report) {
         reached[static_cast<std::size_t>(inner[q])] = 1;
         queue.push_back(static_cast<std::uint32_t>(inner[q]));
       }
-  if (queue.size() == rows) return false;
+  if (queue.size() == rows) return;
+  double* value = a_.valuePtr();
   for (std::size_t r = 0; r < rows; ++r)
     if (!reached[r]) {
+      for (int q = outer[r]; q < outer[r + 1]; ++q) value[q] = static_cast<std::size_t>(inner[q]) == r ? 1.0 : 0.0;
+      b_[static_cast<Eigen::Index>(r)] = 0.0;
+      solution_[static_cast<Eigen::Index>(r)] = 0.0;
       const std::uint32_t i = rowParticle_[r];
       role_[i] = Role::Excluded;
       p_[i] = 0.0;
       ++report.isolatedParticles;
     }
-  return true;
 }
 
 template <int Dim>
@@ -804,6 +808,9 @@ void MpsSimulation<Dim>::assemble(double dt) {
   for (std::size_t r = 0; r < rows; ++r) outer[r + 1] += outer[r];
 
   a_.resize(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(rows));
+  // Room to grow: Eigen reallocates to the exact size (and the pages are fresh) whenever it grows, which
+  // in a filling flow is every step.
+  a_.data().resize(outer[rows], 0.25);
   a_.resizeNonZeros(outer[rows]);
   std::copy(outer.begin(), outer.end(), a_.outerIndexPtr());
   int* inner = a_.innerIndexPtr();
@@ -843,7 +850,7 @@ void MpsSimulation<Dim>::assemble(double dt) {
 template <int Dim>
 void MpsSimulation<Dim>::solve(StepReport& report) {
   PhaseTimer timer(times_, PhaseTimes::Solve);
-  report.unknowns = rowParticle_.size();
+  report.unknowns = rowParticle_.size() - report.isolatedParticles;  // isolated rows are the identity
   if (report.unknowns > 0) {
     const SolveReport s = solver_->solve(a_, b_, solution_);
     report.solverIterations = s.iterations;
@@ -957,7 +964,7 @@ StepReport MpsSimulation<Dim>::step(double limit) {
   }
   computeSourceAndSurface(dt);
   assemble(dt);
-  if (scene_.compressibility == 0.0 && excludeClustersWithoutDirichlet(report)) assemble(dt);
+  if (scene_.compressibility == 0.0) excludeClustersWithoutDirichlet(report);
   solve(report);
   correct(dt);
   checkState();

@@ -53,17 +53,26 @@ template <int Dim>
 void NeighbourGrid<Dim>::computeOrder(const std::vector<Vec>& x, std::vector<std::uint32_t>& order) {
   bin(x);
   // Counting sort by cell (stable).
-  std::vector<std::uint32_t> next(cellStart_.begin(), cellStart_.end() - 1);
+  next_.assign(cellStart_.begin(), cellStart_.end() - 1);
   order.resize(x.size());
   for (std::size_t i = 0; i < x.size(); ++i)
-    order[next[static_cast<std::size_t>(cellOfParticle_[i])]++] = static_cast<std::uint32_t>(i);
+    order[next_[static_cast<std::size_t>(cellOfParticle_[i])]++] = static_cast<std::uint32_t>(i);
+  // The bins as they are after the caller's permutation, for buildLists(..., sorted = true).
+  sortedCells_.resize(x.size());
+  for (std::size_t k = 0; k < x.size(); ++k) sortedCells_[k] = cellOfParticle_[order[k]];
 }
 
 template <int Dim>
 void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector<ParticleType>& type,
                                     TypeMask centres, double radius, NeighbourLists& out,
-                                    TypeMask nearFluidOnly) {
-  bin(x);
+                                    TypeMask nearFluidOnly, bool sorted) {
+  if (sorted) {
+    assert(sortedCells_.size() == x.size() && "NeighbourGrid::buildLists: sorted without computeOrder");
+    cellOfParticle_.swap(sortedCells_);  // cellStart_ already counts these cells
+    sortedCells_.clear();
+  } else {
+    bin(x);
+  }
   if (nearFluidOnly) {
     // Cells within two list radii of a cell holding fluid: far enough to see every particle a wet
     // particle's operators touch. A separable dilation, one pass per axis.
@@ -71,28 +80,31 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
     for (std::size_t i = 0; i < x.size(); ++i)
       if (type[i] == ParticleType::Fluid) cellHasFluid_[static_cast<std::size_t>(cellOfParticle_[i])] = 1;
     const std::int64_t grow = 2 * static_cast<std::int64_t>(std::ceil(radius / cellSize_));
-    std::vector<std::uint8_t> next(cellHasFluid_.size());
+    dilated_.resize(cellHasFluid_.size());
     std::int64_t stride = 1;
     for (int a = 0; a < Dim; ++a) {
       const std::int64_t n = dims_[a];
       const auto cells = static_cast<std::int64_t>(cellHasFluid_.size());
-      // Each line along axis a: distance to the last fluid cell seen, forward then backward.
-      for (std::int64_t start = 0; start < cells; ++start) {
-        if ((start / stride) % n != 0) continue;
-        std::int64_t since = grow + 1;
-        for (std::int64_t k = 0; k < n; ++k) {
-          const auto c = static_cast<std::size_t>(start + k * stride);
-          since = cellHasFluid_[c] ? 0 : since + 1;
-          next[c] = since <= grow;
+      // Each line along axis a (start = outer * stride * n + inner): distance to the last fluid cell
+      // seen, forward then backward. Lines are independent.
+      tbb::parallel_for(std::int64_t(0), cells / (stride * n), [&](std::int64_t outer) {
+        for (std::int64_t inner = 0; inner < stride; ++inner) {
+          const std::int64_t start = outer * stride * n + inner;
+          std::int64_t since = grow + 1;
+          for (std::int64_t k = 0; k < n; ++k) {
+            const auto c = static_cast<std::size_t>(start + k * stride);
+            since = cellHasFluid_[c] ? 0 : since + 1;
+            dilated_[c] = since <= grow;
+          }
+          since = grow + 1;
+          for (std::int64_t k = n - 1; k >= 0; --k) {
+            const auto c = static_cast<std::size_t>(start + k * stride);
+            since = cellHasFluid_[c] ? 0 : since + 1;
+            dilated_[c] = dilated_[c] || since <= grow;
+          }
         }
-        since = grow + 1;
-        for (std::int64_t k = n - 1; k >= 0; --k) {
-          const auto c = static_cast<std::size_t>(start + k * stride);
-          since = cellHasFluid_[c] ? 0 : since + 1;
-          next[c] = next[c] || since <= grow;
-        }
-      }
-      cellHasFluid_.swap(next);
+      });
+      cellHasFluid_.swap(dilated_);
       stride *= n;
     }
   }

@@ -35,9 +35,11 @@ class NeighbourGrid {
 
   /// Bins the (already cell-ordered) particles and lists, for every particle whose type is in
   /// `centres`, all other particles closer than `radius` (m). Particles of the types in `nearFluidOnly`
-  /// get a list only when a cell within reach holds a fluid particle (dry walls need none). Parallel (TBB).
+  /// get a list only when a cell within reach holds a fluid particle (dry walls need none). `sorted`: x is
+  /// what the last computeOrder was given, permuted by its order, so the bins it made still hold (once).
+  /// Parallel (TBB).
   void buildLists(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres,
-                  double radius, NeighbourLists& out, TypeMask nearFluidOnly = 0);
+                  double radius, NeighbourLists& out, TypeMask nearFluidOnly = 0, bool sorted = false);
 
   double cellSize() const { return cellSize_; }
 
@@ -50,7 +52,9 @@ class NeighbourGrid {
   Eigen::Matrix<std::int64_t, Dim, 1> dims_;
   std::vector<std::uint32_t> cellStart_;  ///< particles of cell c: cellStart_[c] .. cellStart_[c+1]
   std::vector<std::int64_t> cellOfParticle_;
-  std::vector<std::uint8_t> cellHasFluid_;
+  std::vector<std::int64_t> sortedCells_;  ///< cellOfParticle_ in the order computeOrder gave
+  std::vector<std::uint32_t> next_;
+  std::vector<std::uint8_t> cellHasFluid_, dilated_;
   std::vector<std::vector<std::uint32_t>> chunkLists_;  ///< per chunk of particles, reused step to step
 };
 
