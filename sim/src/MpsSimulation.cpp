@@ -232,11 +232,6 @@ class MpsSimulation final : public Simulation {
   /// (wall centres l0/2 behind the surface, water l0/2 in front) for surfaces between sites, and a layer
   /// for thin parts.
   static constexpr double kSolidMargin = 0.25;
-  /// Typical skin (in l0) of the lists built at U*, which cover the collisions' moves (and, in viscous
-  /// scenes, the correction's until the next step's viscosity): the grid's cells are sized for it; the
-  /// skin itself adapts (predictedSkin_).
-  static constexpr double kPredictedSkin = 0.2;
-
   Scene scene_;
   double l0_;
   double reGrad_, reLap_, reMax_;  // m
@@ -281,8 +276,9 @@ class MpsSimulation final : public Simulation {
   std::vector<ParticleType> scratchType_;
   std::vector<std::uint32_t> scratchId_;
   std::vector<std::uint8_t> scratchType2_;
-  // Skin of the lists at U*, in l0: widened after a step that had to list again (splashing flows move
-  // particles further in their collisions), narrowed slowly while none has to.
+  // Skin of the lists at U*, in l0, which covers the collisions' moves (and, in viscous scenes, the
+  // correction's until the next step's viscosity): widened after a step that had to list again
+  // (splashing flows move particles further in their collisions), narrowed slowly while none has to.
   double predictedSkin_ = 0.1;
 
   double time_ = 0.0;
@@ -306,10 +302,11 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
   domainMin_ = scene.domain.min.head<Dim>();
   domainMax_ = scene.domain.max.head<Dim>();
   const Vec margin = Vec::Constant(reMax_ + 2 * l0_);
-  // Cells of half the largest list radius: fewer candidates per particle than cells of the full radius,
-  // and a cell order closer to lexicographic, which the incomplete Cholesky factor likes (fewer iterations).
+  // Cells of half the list radius (sortAndListNeighbours follows the radius): fewer candidates per
+  // particle than cells of the full radius, and a cell order closer to lexicographic, which the
+  // incomplete Cholesky factor likes (fewer iterations).
   grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - margin, domainMax_ + margin,
-                                               0.5 * (reMax_ + kPredictedSkin * l0_));
+                                               0.5 * (reMax_ + predictedSkin_ * l0_));
   solver_ = makePressureSolver(scene.solver, scene.tolerance, scene.maxIterations);
   inflowTravel_.assign(scene.inflows.size(), l0_);  // the first layer is due when an inflow starts
   generateParticles(solids);
@@ -579,6 +576,11 @@ double MpsSimulation<Dim>::chooseTimeStep() const {
 template <int Dim>
 void MpsSimulation<Dim>::sortAndListNeighbours() {
   PhaseTimer timer(times_, PhaseTimes::Neighbours);
+  // Cells of a little over half the list radius: a search reaches two cells each way, also for a
+  // rebuild after the collisions with a radius up to 4 % longer (a skin grown past fixed cells would
+  // reach three: 2.7 times the candidates).
+  listRadius_ = reMax_ + predictedSkin_ * l0_;
+  grid_->setCellSize(0.52 * listRadius_);
   // Re-sort all particle arrays into cell order.
   grid_->computeOrder(xStar_, order_);
   // Into scratch arrays kept from step to step, then swapped: no allocation (and no fresh pages) per step.
@@ -596,7 +598,6 @@ void MpsSimulation<Dim>::sortAndListNeighbours() {
   permute(xStar_, scratchVec_);
   permute(vStar_, scratchVec_);
   permute(driven_, scratchType2_);
-  listRadius_ = reMax_ + predictedSkin_ * l0_;
   grid_->buildLists(xStar_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall), true);
   listsBuilt_ = true;
   if (scene_.nu > 0) listPositions_ = xStar_;

@@ -11,10 +11,17 @@ namespace mpscave::sim {
 
 template <int Dim>
 NeighbourGrid<Dim>::NeighbourGrid(const Vec& lower, const Vec& upper, double cellSize)
-    : lower_(lower), cellSize_(cellSize) {
+    : lower_(lower), upper_(upper) {
+  setCellSize(cellSize);
+}
+
+template <int Dim>
+void NeighbourGrid<Dim>::setCellSize(double cellSize) {
+  cellSize_ = cellSize;
   for (int a = 0; a < Dim; ++a)
-    dims_[a] =
-        std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil((upper[a] - lower[a]) / cellSize)) + 1);
+    dims_[a] = std::max<std::int64_t>(
+        1, static_cast<std::int64_t>(std::ceil((upper_[a] - lower_[a]) / cellSize)) + 1);
+  sortedCells_.clear();
 }
 
 template <int Dim>

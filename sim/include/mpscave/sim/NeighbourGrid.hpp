@@ -27,6 +27,9 @@ class NeighbourGrid {
   /// Cells of edge >= cellSize (m) covering [lower, upper]; positions outside are a caller error.
   NeighbourGrid(const Vec& lower, const Vec& upper, double cellSize);
 
+  /// New cell edge (m) over the same box; the next computeOrder or buildLists bins with it.
+  void setCellSize(double cellSize);
+
   bool contains(const Vec& x) const;
 
   /// Cell-order permutation of the particles: order[k] is the old index of the particle that goes to
@@ -47,8 +50,8 @@ class NeighbourGrid {
   std::int64_t cellOf(const Vec& x) const;
   void bin(const std::vector<Vec>& x);
 
-  Vec lower_;
-  double cellSize_;
+  Vec lower_, upper_;
+  double cellSize_ = 0.0;
   Eigen::Matrix<std::int64_t, Dim, 1> dims_;
   std::vector<std::uint32_t> cellStart_;  ///< particles of cell c: cellStart_[c] .. cellStart_[c+1]
   std::vector<std::int64_t> cellOfParticle_;
