@@ -694,8 +694,7 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
   const double rho0 = scene_.rho0, n0 = k_.n0Gradient;
   const double relaxation = scene_.relaxation;
   const double beta = scene_.surfaceBeta, offsetLimit = scene_.surfaceCentroidOffset * l0_;
-  const bool needGradient =
-      scene_.source != PressureSource::Density || scene_.densityEstimate == DensityEstimate::Deformation;
+  const bool needDivergence = scene_.source != PressureSource::Density;
   collectPairs(xStar_);
   role_.resize(n);
   parallelFor(n, [&](std::size_t i) {
@@ -723,11 +722,12 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
     for (const auto& q : nb) wet = wet || (type_[q.j] == ParticleType::Fluid && q.wLaplacian > 0.0);
     role_[i] = surface_[i] ? Role::Dirichlet : wet ? Role::Unknown : Role::Excluded;
     double divergence = 0.0, rhoStar = rho0 * n_[i] / n0;
-    if (needGradient) {
+    if (scene_.densityEstimate == DensityEstimate::Deformation) {
       const Mat g = Ops::velocityGradient(i, type_, vStar_, nb, n0, kPressureTypes);
       divergence = g.trace();
-      if (scene_.densityEstimate == DensityEstimate::Deformation)
-        rhoStar = rho_[i] / (Mat::Identity() + dt * g).determinant();  // eq. 22, previous step as reference
+      rhoStar = rho_[i] / (Mat::Identity() + dt * g).determinant();  // eq. 22, previous step as reference
+    } else if (needDivergence) {
+      divergence = Ops::divergence(i, type_, vStar_, nb, n0, kPressureTypes);
     }
     rhoStar_[i] = rhoStar;
     switch (scene_.source) {

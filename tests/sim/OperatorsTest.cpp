@@ -67,6 +67,9 @@ void checkOperators(double re, double reLap) {
             viscous);
   const Mat G = Ops::velocityGradient(i, lattice.type, velocity, nb, k.n0Gradient, kAllTypes);
   EXPECT_NEAR((G - velocityGradient).norm(), 0.0, 1e-9) << G;
+  const double divergence = Ops::divergence(i, lattice.type, velocity, nb, k.n0Gradient, kAllTypes);
+  EXPECT_NEAR(divergence, velocityGradient.trace(), 1e-9);
+  EXPECT_NEAR(divergence, G.trace(), 1e-12);
   EXPECT_NEAR((Ops::correctionMatrix(lattice.type, nb, k.n0Gradient, kAllTypes) - Mat::Identity()).norm(),
               0.0, 1e-9);
   EXPECT_NEAR(Ops::centroidOffset(lattice.type, nb).norm(), 0.0, 1e-12);

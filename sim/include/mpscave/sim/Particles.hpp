@@ -198,6 +198,17 @@ struct Operators {
     return g * (Dim / n0);
   }
 
+  /// <div v>_i = (d/n0) sum_j (v_j - v_i) . r_ij / |r_ij|^2 w: the velocity gradient's trace, for a ninth
+  /// of its products where only the divergence is wanted.
+  static double divergence(std::size_t i, const std::vector<ParticleType>& type, const std::vector<Vec>& v,
+                           Pairs pairs, double n0, TypeMask mask) {
+    double d = 0.0;
+    for (const auto& q : pairs)
+      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0)
+        d += (v[q.j] - v[i]).dot(q.r) * (q.wGradient / q.r.squaredNorm());
+    return d * (Dim / n0);
+  }
+
   /// <Lap phi>_i = (2d / (lambda n0)) sum_j (phi_j - phi_i) w, Laplacian radius, for scalar or vector phi.
   template <class T>
   static T laplacian(std::size_t i, const std::vector<ParticleType>& type, const std::vector<T>& phi,
