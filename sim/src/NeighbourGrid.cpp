@@ -121,23 +121,30 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
   const std::size_t n = x.size();
   out.offsets.assign(n + 1, 0);
 
-  // Visits the candidates of particle i cell by cell; f(j) is called for each j within the radius.
-  auto visit = [&](std::size_t i, auto&& f) {
-    const bool onlyNearFluid = (maskOf(type[i]) & nearFluidOnly) != 0;
-    Eigen::Matrix<std::int64_t, Dim, 1> c;
-    for (int a = 0; a < Dim; ++a) c[a] = static_cast<std::int64_t>((x[i][a] - lower_[a]) / cellSize_);
+  // Lists the particles within the radius of particle i into `list` from index `used` on, cell row by cell
+  // row (growing it as needed); returns the new end. Each candidate is written and the end advanced by
+  // the comparison's result, without a branch: about a quarter pass, too unpredictable to branch on.
+  auto listOne = [&](std::size_t i, std::vector<std::uint32_t>& list, std::size_t used) {
+    if ((maskOf(type[i]) & nearFluidOnly) && !cellHasFluid_[static_cast<std::size_t>(cellOfParticle_[i])])
+      return used;
+    const Vec xi = x[i];
     Eigen::Matrix<std::int64_t, Dim, 1> lo, hi;
     for (int a = 0; a < Dim; ++a) {
-      lo[a] = std::max<std::int64_t>(0, c[a] - reach);
-      hi[a] = std::min<std::int64_t>(dims_[a] - 1, c[a] + reach);
+      const auto c = static_cast<std::int64_t>((xi[a] - lower_[a]) / cellSize_);
+      lo[a] = std::max<std::int64_t>(0, c - reach);
+      hi[a] = std::min<std::int64_t>(dims_[a] - 1, c + reach);
     }
-    if (onlyNearFluid && !cellHasFluid_[static_cast<std::size_t>(cellOf(x[i]))]) return;
+    const auto self = static_cast<std::uint32_t>(i);
     // Rows along axis 0 are contiguous in cell order: scan each row's cell range in one sweep.
     auto row = [&](std::int64_t base) {
       const std::uint32_t b = cellStart_[static_cast<std::size_t>(base + lo[0])];
       const std::uint32_t e = cellStart_[static_cast<std::size_t>(base + hi[0] + 1)];
-      for (std::uint32_t j = b; j < e; ++j)
-        if (j != i && (x[j] - x[i]).squaredNorm() < r2) f(j);
+      if (list.size() < used + (e - b)) list.resize(2 * (used + (e - b)));
+      std::uint32_t* slot = list.data();
+      for (std::uint32_t j = b; j < e; ++j) {
+        slot[used] = j;
+        used += static_cast<std::size_t>(((x[j] - xi).squaredNorm() < r2) & (j != self));
+      }
     };
     if constexpr (Dim == 2) {
       for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) row(cy * dims_[0]);
@@ -145,6 +152,7 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
       for (std::int64_t cz = lo[2]; cz <= hi[2]; ++cz)
         for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) row((cz * dims_[1] + cy) * dims_[0]);
     }
+    return used;
   };
 
   // One distance pass: each chunk of particles lists into its own buffer (in particle order), then the
@@ -152,24 +160,25 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
   constexpr std::size_t kChunk = 256;
   const std::size_t chunks = (n + kChunk - 1) / kChunk;
   if (chunkLists_.size() < chunks) chunkLists_.resize(chunks);
+  chunkUsed_.assign(chunks, 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const auto& range) {
     for (std::size_t c = range.begin(); c != range.end(); ++c) {
-      std::vector<std::uint32_t>& list = chunkLists_[c];
-      list.clear();
+      std::size_t used = 0;
       for (std::size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
         if (!(maskOf(type[i]) & centres)) continue;
-        const std::size_t before = list.size();
-        visit(i, [&](std::uint32_t j) { list.push_back(j); });
-        out.offsets[i + 1] = static_cast<std::uint32_t>(list.size() - before);
+        const std::size_t before = used;
+        used = listOne(i, chunkLists_[c], used);
+        out.offsets[i + 1] = static_cast<std::uint32_t>(used - before);
       }
+      chunkUsed_[c] = used;
     }
   });
   for (std::size_t i = 0; i < n; ++i) out.offsets[i + 1] += out.offsets[i];
   out.indices.resize(out.offsets[n]);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 4), [&](const auto& range) {
     for (std::size_t c = range.begin(); c != range.end(); ++c) {
-      const std::vector<std::uint32_t>& list = chunkLists_[c];
-      if (!list.empty()) std::copy(list.begin(), list.end(), out.indices.begin() + out.offsets[c * kChunk]);
+      const std::uint32_t* list = chunkLists_[c].data();
+      std::copy(list, list + chunkUsed_[c], out.indices.begin() + out.offsets[c * kChunk]);
     }
   });
 }

@@ -59,6 +59,7 @@ class NeighbourGrid {
   std::vector<std::uint32_t> next_;
   std::vector<std::uint8_t> cellHasFluid_, dilated_;
   std::vector<std::vector<std::uint32_t>> chunkLists_;  ///< per chunk of particles, reused step to step
+  std::vector<std::size_t> chunkUsed_;                  ///< entries of each chunk's list in use
 };
 
 }  // namespace mpscave::sim
