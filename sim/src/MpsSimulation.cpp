@@ -5,10 +5,10 @@
 #include <tbb/parallel_reduce.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <algorithm>
 #include <map>
 #include <sstream>
 #include <tuple>
@@ -144,7 +144,8 @@ class SolidField {
  private:
   std::size_t flat(const long* idx) const {
     std::size_t k = 0;
-    for (int a = Dim - 1; a >= 0; --a) k = k * static_cast<std::size_t>(size_[a]) + static_cast<std::size_t>(idx[a]);
+    for (int a = Dim - 1; a >= 0; --a)
+      k = k * static_cast<std::size_t>(size_[a]) + static_cast<std::size_t>(idx[a]);
     return k;
   }
   Vec lower_ = Vec::Zero();
@@ -181,7 +182,9 @@ class MpsSimulation final : public Simulation {
   void compact(const std::vector<std::uint8_t>& keep);
   void appendParticle(const Vec& x, const Vec& v, ParticleType t);
   bool inflowActive(const Inflow& in) const { return time_ >= in.start - 1e-12 && time_ < in.end; }
-  Vec drivenVelocity(std::size_t i) const { return scene_.inflows[driven_[i] - 1].velocity.template head<Dim>(); }
+  Vec drivenVelocity(std::size_t i) const {
+    return scene_.inflows[driven_[i] - 1].velocity.template head<Dim>();
+  }
   double chooseTimeStep() const;
   /// Sorts the particles into cell order at the predicted positions U* and lists their neighbours there
   /// with a thin skin: every operator after process 1 works at U* (the collisions' small moves are
@@ -317,7 +320,7 @@ template <int Dim>
 void MpsSimulation<Dim>::generateParticles(const std::vector<SolidShape>& solids) {
   // Lattice x = origin + (i + 1/2) l0, anchored at the tank's inner corner (or the first fluid box, or the
   // domain's corner).
-  latticeOrigin_ = scene_.tank           ? scene_.tank->inner.min
+  latticeOrigin_ = scene_.tank             ? scene_.tank->inner.min
                    : !scene_.fluid.empty() ? scene_.fluid.front().box.min
                                            : scene_.domain.min;
   const Eigen::Vector3d origin = latticeOrigin_;
@@ -431,8 +434,8 @@ void MpsSimulation<Dim>::generateParticles(const std::vector<SolidShape>& solids
       if (inside(scene_.inflows[k].zone, p))
         throw InputError(scene_.file, "/inflow/" + std::to_string(k),
                          "the inflow zone overlaps solid particles (a wall, obstacle or mesh) near (" +
-                             std::to_string(p.x()) + ", " + std::to_string(p.y()) + ", " + std::to_string(p.z()) +
-                             "); move it into the open");
+                             std::to_string(p.x()) + ", " + std::to_string(p.y()) + ", " +
+                             std::to_string(p.z()) + "); move it into the open");
     }
 
   for (std::size_t i = 0; i < fx.size(); ++i) {
@@ -586,7 +589,8 @@ void MpsSimulation<Dim>::sortAndListNeighbours() {
   // Into scratch arrays kept from step to step, then swapped: no allocation (and no fresh pages) per step.
   auto permute = [&](auto& v, auto& scratch) {
     scratch.resize(v.size());
-    parallelFor(order_.size(), [&](std::size_t k) { scratch[k] = v[order_[k]]; }, 4096);
+    parallelFor(
+        order_.size(), [&](std::size_t k) { scratch[k] = v[order_[k]]; }, 4096);
     v.swap(scratch);
   };
   permute(x_, scratchVec_);
@@ -606,8 +610,8 @@ void MpsSimulation<Dim>::sortAndListNeighbours() {
 template <int Dim>
 bool MpsSimulation<Dim>::listForViscosity(bool particlesChanged) {
   if (listsBuilt_ && !particlesChanged) {
-    const double moved = std::sqrt(parallelMax(
-        x_.size(), [&](std::size_t i) { return (x_[i] - listPositions_[i]).squaredNorm(); }));
+    const double moved = std::sqrt(
+        parallelMax(x_.size(), [&](std::size_t i) { return (x_[i] - listPositions_[i]).squaredNorm(); }));
     if (reLap_ + 2.0 * moved < listRadius_) return false;
   }
   PhaseTimer timer(times_, PhaseTimes::Neighbours);
@@ -649,8 +653,8 @@ void MpsSimulation<Dim>::predict(double dt) {
     }
     Vec acc = gravity_;
     if (nu > 0)
-      acc += nu * Ops::template laplacian<Vec>(i, type_, x_, v_, neighbours(i), reLap_, k_.n0Laplacian, k_.lambda,
-                                               kPressureTypes);
+      acc += nu * Ops::template laplacian<Vec>(i, type_, x_, v_, neighbours(i), reLap_, k_.n0Laplacian,
+                                               k_.lambda, kPressureTypes);
     vStar_[i] = v_[i] + dt * acc;
     xStar_[i] = x_[i] + dt * vStar_[i];
   });
@@ -773,7 +777,8 @@ void MpsSimulation<Dim>::excludeClustersWithoutDirichlet(StepReport& report) {
   double* value = a_.valuePtr();
   for (std::size_t r = 0; r < rows; ++r)
     if (!reached[r]) {
-      for (int q = outer[r]; q < outer[r + 1]; ++q) value[q] = static_cast<std::size_t>(inner[q]) == r ? 1.0 : 0.0;
+      for (int q = outer[r]; q < outer[r + 1]; ++q)
+        value[q] = static_cast<std::size_t>(inner[q]) == r ? 1.0 : 0.0;
       b_[static_cast<Eigen::Index>(r)] = 0.0;
       solution_[static_cast<Eigen::Index>(r)] = 0.0;
       const std::uint32_t i = rowParticle_[r];

@@ -58,12 +58,13 @@ void checkOperators(double re, double reLap) {
       Ops::template laplacian<double>(i, lattice.type, quadratic, nb, k.n0Laplacian, k.lambda, kAllTypes);
   EXPECT_NEAR(lap, 2.0 * Dim, 1e-9);
   // Straight from the candidate lists (viscosity's path): the same sum, bit for bit.
-  EXPECT_EQ(Ops::template laplacian<double>(i, lattice.type, lattice.x, quadratic, lattice.lists.of(i), reLap * l0,
-                                            k.n0Laplacian, k.lambda, kAllTypes),
+  EXPECT_EQ(Ops::template laplacian<double>(i, lattice.type, lattice.x, quadratic, lattice.lists.of(i),
+                                            reLap * l0, k.n0Laplacian, k.lambda, kAllTypes),
             lap);
-  const Vec viscous = Ops::template laplacian<Vec>(i, lattice.type, velocity, nb, k.n0Laplacian, k.lambda, kAllTypes);
-  EXPECT_EQ(Ops::template laplacian<Vec>(i, lattice.type, lattice.x, velocity, lattice.lists.of(i), reLap * l0,
-                                         k.n0Laplacian, k.lambda, kAllTypes),
+  const Vec viscous =
+      Ops::template laplacian<Vec>(i, lattice.type, velocity, nb, k.n0Laplacian, k.lambda, kAllTypes);
+  EXPECT_EQ(Ops::template laplacian<Vec>(i, lattice.type, lattice.x, velocity, lattice.lists.of(i),
+                                         reLap * l0, k.n0Laplacian, k.lambda, kAllTypes),
             viscous);
   const Mat G = Ops::velocityGradient(i, lattice.type, velocity, nb, k.n0Gradient, kAllTypes);
   EXPECT_NEAR((G - velocityGradient).norm(), 0.0, 1e-9) << G;

@@ -1,6 +1,8 @@
 // The solver adapter: ICCG and CHOLMOD agree on an MPS-like system; warm start pays; a cluster without
-// any Dirichlet particle is detected and handled instead of reaching the solver.
+// any Dirichlet particle is detected and handled instead of reaching the solver; results do not depend on
+// the thread count.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include "SimTestSupport.hpp"
 #include "mpscave/sim/PressureSolver.hpp"
@@ -89,4 +91,33 @@ TEST(PressureSolver, ClusterWithoutDirichletIsHandled) {
   const StepReport r2 = regular->step();
   EXPECT_EQ(r2.isolatedParticles, 0u);
   EXPECT_GT(r2.unknowns, 0u);
+}
+
+TEST(PressureSolver, ResultsDoNotDependOnTheThreadCount) {
+  // The preconditioner's blocks come from the row count and the sums from fixed chunks, so one thread and
+  // two give the same bits: the solver on a system large enough for two blocks, then whole steps of a
+  // dam break with about 13,000 unknowns.
+  const SparseMatrix a = poisson(130);
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(a.rows(), -1.0, 2.0);
+  Eigen::VectorXd x[2];
+  int iterations[2];
+  Scene scene = test::shippedScene("dam_break_2d.json");
+  scene.l0 = 0.0013;
+  std::vector<Eigen::Vector3f> positions[2];
+  for (int threads = 1; threads <= 2; ++threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(threads));
+    x[threads - 1] = Eigen::VectorXd::Zero(a.rows());
+    iterations[threads - 1] =
+        makePressureSolver(SolverKind::Iccg, 1e-8, 1000)->solve(a, b, x[threads - 1]).iterations;
+    auto sim = Simulation::create(scene);
+    std::size_t unknowns = 0;
+    for (int k = 0; k < 8; ++k) unknowns = sim->step().unknowns;
+    EXPECT_GT(unknowns, 12000u);
+    positions[threads - 1] = sim->snapshot().positions;
+  }
+  EXPECT_EQ(iterations[0], iterations[1]);
+  EXPECT_TRUE(x[0] == x[1]);
+  ASSERT_EQ(positions[0].size(), positions[1].size());
+  EXPECT_TRUE(positions[0] == positions[1]);
 }

@@ -135,7 +135,8 @@ struct Operators {
   /// Writes the pairs of i among `candidates` that lie within max(reGradient, reLaplacian) to `out` from
   /// index `at` on (in candidate order; `out` has room for all candidates); returns how many. Radii in m.
   static std::size_t collectPairs(std::size_t i, const std::vector<Vec>& x, NeighbourRange candidates,
-                                  double reGradient, double reLaplacian, PairStore<Dim>& out, std::size_t at) {
+                                  double reGradient, double reLaplacian, PairStore<Dim>& out,
+                                  std::size_t at) {
     const double reach2 = std::pow(std::max(reGradient, reLaplacian), 2);
     std::size_t k = at;
     for (std::uint32_t j : candidates) {
@@ -184,7 +185,8 @@ struct Operators {
   static Mat correctionMatrix(const std::vector<ParticleType>& type, Pairs pairs, double n0, TypeMask mask) {
     Mat m = Mat::Zero();
     for (const auto& q : pairs)
-      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) m += (q.wGradient / q.r.squaredNorm()) * q.r * q.r.transpose();
+      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0)
+        m += (q.wGradient / q.r.squaredNorm()) * q.r * q.r.transpose();
     return m * (Dim / n0);
   }
 
@@ -224,8 +226,8 @@ struct Operators {
   /// candidate order, as laplacian() over collectPairs() does, so the two agree to the last bit.
   template <class T>
   static T laplacian(std::size_t i, const std::vector<ParticleType>& type, const std::vector<Vec>& x,
-                     const std::vector<T>& phi, NeighbourRange candidates, double re, double n0, double lambda,
-                     TypeMask mask) {
+                     const std::vector<T>& phi, NeighbourRange candidates, double re, double n0,
+                     double lambda, TypeMask mask) {
     const double re2 = re * re;
     T sum = phi[i] - phi[i];
     for (std::uint32_t j : candidates) {
