@@ -192,8 +192,8 @@ class MpsSimulation final : public Simulation {
   void sortAndListNeighbours();
   /// Viscosity needs the neighbours at U[n]: the lists of the previous step serve when nothing has moved
   /// further since they were built than their skin allows, and no particle was added or removed; else
-  /// they are built again at U[n].
-  /// Returns true if it had to build them.
+  /// they are built again at U[n]. Returns true if they were built again because the moves were longer
+  /// than the skin (not for a first step or a changed particle set): the skin is short.
   bool listForViscosity(bool particlesChanged);
   void predict(double dt);
   void collide(double dt);
@@ -609,7 +609,8 @@ void MpsSimulation<Dim>::sortAndListNeighbours() {
 
 template <int Dim>
 bool MpsSimulation<Dim>::listForViscosity(bool particlesChanged) {
-  if (listsBuilt_ && !particlesChanged) {
+  const bool reusable = listsBuilt_ && !particlesChanged;
+  if (reusable) {
     const double moved = std::sqrt(
         parallelMax(x_.size(), [&](std::size_t i) { return (x_[i] - listPositions_[i]).squaredNorm(); }));
     if (reLap_ + 2.0 * moved < listRadius_) return false;
@@ -617,7 +618,7 @@ bool MpsSimulation<Dim>::listForViscosity(bool particlesChanged) {
   PhaseTimer timer(times_, PhaseTimes::Neighbours);
   listRadius_ = reLap_;
   grid_->buildLists(x_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
-  return true;
+  return reusable;
 }
 
 template <int Dim>
@@ -723,7 +724,8 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
     // above the water line). Wall particles with no fluid within the Laplacian radius take no part, like
     // dummies: they touch no fluid operator.
     bool wet = type_[i] == ParticleType::Fluid;
-    for (const auto& q : nb) wet = wet || (type_[q.j] == ParticleType::Fluid && q.wLaplacian > 0.0);
+    for (auto q = nb.begin(); !wet && q != nb.end(); ++q)
+      wet = type_[(*q).j] == ParticleType::Fluid && (*q).wLaplacian > 0.0;
     role_[i] = surface_[i] ? Role::Dirichlet : wet ? Role::Unknown : Role::Excluded;
     double divergence = 0.0, rhoStar = rho0 * n_[i] / n0;
     if (scene_.densityEstimate == DensityEstimate::Deformation) {
@@ -946,10 +948,8 @@ StepReport MpsSimulation<Dim>::step(double limit) {
   if (limit < std::numeric_limits<double>::infinity())
     dt = limit / std::max(1.0, std::ceil(limit / dt - 1e-6));
   markDriven();
-  // A rebuild for the viscosity when only the moves were too long (not a changed particle set) says the
-  // skin is short, as a rebuild after the collisions does.
-  const bool particlesChanged = report.emitted > 0 || report.removed > 0;
-  bool skinShort = scene_.nu > 0 && listForViscosity(particlesChanged) && listsBuilt_ && !particlesChanged;
+  // A rebuild for the viscosity because of long moves says the skin is short, as one after the collisions.
+  bool skinShort = scene_.nu > 0 && listForViscosity(report.emitted > 0 || report.removed > 0);
   predict(dt);
   sortAndListNeighbours();
   collide(dt);
