@@ -80,6 +80,15 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
   } else {
     bin(x);
   }
+  // Particles out of cell order (moved since they were sorted: the collisions' rebuild, lists at the
+  // previous positions) are reached through a cell-ordered index, and each list is sorted after.
+  const bool indirect = !std::is_sorted(cellOfParticle_.begin(), cellOfParticle_.end());
+  if (indirect) {
+    next_.assign(cellStart_.begin(), cellStart_.end() - 1);
+    inCellOrder_.resize(x.size());
+    for (std::size_t i = 0; i < x.size(); ++i)
+      inCellOrder_[next_[static_cast<std::size_t>(cellOfParticle_[i])]++] = static_cast<std::uint32_t>(i);
+  }
   if (nearFluidOnly) {
     // Cells within two list radii of a cell holding fluid: far enough to see every particle a wet
     // particle's operators touch. A separable dilation, one pass per axis.
@@ -141,17 +150,29 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
       const std::uint32_t e = cellStart_[static_cast<std::size_t>(base + hi[0] + 1)];
       if (list.size() < used + (e - b)) list.resize(2 * (used + (e - b)));
       std::uint32_t* slot = list.data();
-      for (std::uint32_t j = b; j < e; ++j) {
-        slot[used] = j;
-        used += static_cast<std::size_t>(((x[j] - xi).squaredNorm() < r2) & (j != self));
+      if (indirect) {
+        for (std::uint32_t k = b; k < e; ++k) {
+          const std::uint32_t j = inCellOrder_[k];
+          slot[used] = j;
+          used += static_cast<std::size_t>(((x[j] - xi).squaredNorm() < r2) & (j != self));
+        }
+      } else {
+        for (std::uint32_t j = b; j < e; ++j) {
+          slot[used] = j;
+          used += static_cast<std::size_t>(((x[j] - xi).squaredNorm() < r2) & (j != self));
+        }
       }
     };
+    const std::size_t first = used;
     if constexpr (Dim == 2) {
       for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) row(cy * dims_[0]);
     } else {
       for (std::int64_t cz = lo[2]; cz <= hi[2]; ++cz)
         for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) row((cz * dims_[1] + cy) * dims_[0]);
     }
+    if (indirect)
+      std::sort(list.begin() + static_cast<std::ptrdiff_t>(first),
+                list.begin() + static_cast<std::ptrdiff_t>(used));
     return used;
   };
 

@@ -1,4 +1,5 @@
-// The cell grid finds exactly the pairs a brute-force search finds, in increasing index order.
+// The cell grid finds exactly the pairs a brute-force search finds, in increasing index order, also for
+// particles that moved since they were sorted.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,8 +9,10 @@
 
 using namespace mpscave::sim;
 
+/// `moved`: the particles are moved by up to this far (m) after the sort and listed where they are then,
+/// out of cell order (as after the collisions, or for lists at the previous positions).
 template <int Dim>
-void checkAgainstBruteForce(int count) {
+void checkAgainstBruteForce(int count, double moved = 0.0) {
   using Vec = Eigen::Matrix<double, Dim, 1>;
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -28,6 +31,9 @@ void checkAgainstBruteForce(int count) {
     sorted.push_back(x[o]);
     sortedType.push_back(type[o]);
   }
+  std::uniform_real_distribution<double> shift(-moved, moved);
+  for (auto& p : sorted)
+    for (int a = 0; a < Dim; ++a) p[a] = std::clamp(p[a] + shift(rng), 0.0, 1.0);
   NeighbourLists lists;
   grid.buildLists(sorted, sortedType, kPressureTypes, radius, lists);
   for (int i = 0; i < count; ++i) {
@@ -48,6 +54,12 @@ TEST(NeighbourGrid, MatchesBruteForce2D) {
 }
 TEST(NeighbourGrid, MatchesBruteForce3D) {
   checkAgainstBruteForce<3>(900);
+}
+TEST(NeighbourGrid, MatchesBruteForceForParticlesThatMovedSinceTheSort) {
+  // Half a cell: many particles now sit in a neighbouring cell's index range (the lists once missed
+  // their neighbours there, and the pressure matrix lost its symmetry).
+  checkAgainstBruteForce<2>(600, 0.055);
+  checkAgainstBruteForce<3>(900, 0.055);
 }
 
 TEST(NeighbourGrid, CellOrderKeepsNeighboursClose) {

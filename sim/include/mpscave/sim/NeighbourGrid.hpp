@@ -36,11 +36,12 @@ class NeighbourGrid {
   /// position k. Stable, so that equal runs give equal orders.
   void computeOrder(const std::vector<Vec>& x, std::vector<std::uint32_t>& order);
 
-  /// Bins the (already cell-ordered) particles and lists, for every particle whose type is in
-  /// `centres`, all other particles closer than `radius` (m). Particles of the types in `nearFluidOnly`
-  /// get a list only when a cell within reach holds a fluid particle (dry walls need none). `sorted`: x is
-  /// what the last computeOrder was given, permuted by its order, so the bins it made still hold (once).
-  /// Parallel (TBB).
+  /// Bins the particles and lists, for every particle whose type is in `centres`, all other particles
+  /// closer than `radius` (m), in increasing index order. Fastest for particles in cell order (as
+  /// computeOrder leaves them); particles that moved since are found too. Particles of the types in
+  /// `nearFluidOnly` get a list only when a cell within reach holds a fluid particle (dry walls need none).
+  /// `sorted`: x is what the last computeOrder was given, permuted by its order, so the bins it made still
+  /// hold (once). Parallel (TBB).
   void buildLists(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres,
                   double radius, NeighbourLists& out, TypeMask nearFluidOnly = 0, bool sorted = false);
 
@@ -57,6 +58,7 @@ class NeighbourGrid {
   std::vector<std::int64_t> cellOfParticle_;
   std::vector<std::int64_t> sortedCells_;  ///< cellOfParticle_ in the order computeOrder gave
   std::vector<std::uint32_t> next_;
+  std::vector<std::uint32_t> inCellOrder_;  ///< particle indices by cell, where they are out of order
   std::vector<std::uint8_t> cellHasFluid_, dilated_;
   std::vector<std::vector<std::uint32_t>> chunkLists_;  ///< per chunk of particles, reused step to step
   std::vector<std::size_t> chunkUsed_;                  ///< entries of each chunk's list in use
