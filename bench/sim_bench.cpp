@@ -48,15 +48,15 @@ int main(int argc, char** argv) {
   std::string only;
   double tolerance = 1e-6;
   double warmup = 0.05;
-  std::vector<std::string> solvers{"iccg"};
+  std::vector<std::string> solvers{"deflated-cg"};
   app.add_option("--threads", threadCounts, "Thread counts to run")->delimiter(',');
   app.add_option("--steps", steps, "Measured steps per case (3D uses a quarter)");
   app.add_option("--only", only, "2d or 3d");
   app.add_option("--tolerance", tolerance, "Relative tolerance of the pressure solve");
   app.add_option("--warmup", warmup, "Simulated seconds before measuring (the collapse under way)");
-  app.add_option("--solver", solvers, "Pressure solvers to compare side by side: iccg, cholmod")
+  app.add_option("--solver", solvers, "Pressure solvers to compare side by side: deflated-cg, iccg, cholmod")
       ->delimiter(',')
-      ->check(CLI::IsMember({"iccg", "cholmod"}));
+      ->check(CLI::IsMember({"deflated-cg", "iccg", "cholmod"}));
   CLI11_PARSE(app, argc, argv);
 
   std::vector<Case> cases;
@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
   if (only != "2d")
     for (double n : {10000.0, 22000.0, 50000.0}) cases.push_back({"dam_break_3d.json", 3, n});
 
-  std::printf("%-4s %-7s %7s %7s %3s %9s %11s %6s |", "dim", "solver", "fluid", "total", "thr", "ms/step",
+  std::printf("%-4s %-11s %7s %7s %3s %9s %11s %6s |", "dim", "solver", "fluid", "total", "thr", "ms/step",
               "Mpart-st/s", "iters");
   for (int p = 0; p < PhaseTimes::Count; ++p) std::printf(" %9.9s", PhaseTimes::name(p));
   std::printf(" | %8s\n", "peak MiB");
@@ -77,7 +77,8 @@ int main(int argc, char** argv) {
         Scene scene = loadScene(std::string(MPSCAVE_ASSETS) + "/scenes/" + c.scene);
         scene.l0 = spacingFor(scene, c.fluidTarget);
         scene.tolerance = tolerance;
-        scene.solver = solver == "cholmod" ? SolverKind::Cholmod : SolverKind::Iccg;
+        for (SolverKind kind : {SolverKind::DeflatedCg, SolverKind::Iccg, SolverKind::Cholmod})
+          if (solver == toString(kind)) scene.solver = kind;
         auto sim = Simulation::create(scene);
         runSimulation(*sim, warmup, {});
         const PhaseTimes before = sim->phaseTimes();
@@ -91,7 +92,7 @@ int main(int argc, char** argv) {
         const std::size_t total = sim->particleCount(ParticleType::Fluid) +
                                   sim->particleCount(ParticleType::Wall) +
                                   sim->particleCount(ParticleType::Dummy);
-        std::printf("%-4s %-7s %7.0f %7zu %3d %9.3f %11.3f %6.1f |", c.dimension == 2 ? "2D" : "3D",
+        std::printf("%-4s %-11s %7.0f %7zu %3d %9.3f %11.3f %6.1f |", c.dimension == 2 ? "2D" : "3D",
                     solver.c_str(), fluid, total, threads, 1e3 * seconds / measured,
                     fluid * measured / seconds / 1e6, static_cast<double>(iterations) / measured);
         const PhaseTimes& after = sim->phaseTimes();

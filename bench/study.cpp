@@ -79,7 +79,7 @@ struct RunSpec {
   std::string key() const {
     std::ostringstream s;
     s << caseName << "|l0=" << l0 << "|" << sourceWord() << "|" << densityWord() << "|"
-      << (solver == SolverKind::Iccg ? "iccg" : "cholmod") << "|tol=" << tolerance << "|"
+      << toString(solver) << "|tol=" << tolerance << "|"
       << (fixedDt > 0 ? "dt=" + std::to_string(fixedDt) : "C=" + std::to_string(courant));
     if (relaxation != 0.3) s << "|relax=" << relaxation;
     return s.str();
@@ -475,7 +475,7 @@ int main(int argc, char** argv) {
       const double perSim = res.simulated > 0 ? res.wall / res.simulated : NAN;
       csv << r.key() << ',' << r.sweep << ',' << r.caseName << ',' << c.base.dimension << ',' << r.l0 << ',' << res.fluid
           << ',' << res.particles << ',' << r.sourceWord() << ',' << r.densityWord() << ',' << r.method() << ',' << r.relaxation << ','
-          << (r.solver == SolverKind::Iccg ? "iccg" : "cholmod") << ',' << r.tolerance << ','
+          << toString(r.solver) << ',' << r.tolerance << ','
           << (r.fixedDt > 0 ? "fixed" : "adaptive") << ',' << (r.fixedDt > 0 ? "" : csvField(r.courant)) << ','
           << (r.fixedDt > 0 ? csvField(r.fixedDt) : "") << ',' << res.status << ',' << res.failure << ','
           << csvField(res.simulated) << ',' << csvField(res.wall) << ',' << csvField(perSim) << ','

@@ -6,7 +6,9 @@
 #include <cmath>
 #include <vector>
 
+#include "AggregateDeflation.hpp"
 #include "BlockIncompleteCholesky.hpp"
+#include "BlockSymmetricGaussSeidel.hpp"
 
 namespace mpscave::sim {
 
@@ -14,13 +16,16 @@ std::unique_ptr<PressureSolver> makeCholmodSolver();  // CholmodSolver.cpp
 
 namespace {
 
-/// Preconditioned conjugate gradient with a block incomplete Cholesky preconditioner, every pass parallel
-/// (TBB). Sums are taken over fixed chunks of rows and added in chunk order, and the blocks depend on the
-/// row count only, so the result does not depend on the number of threads. Stops when
-/// |b - Ax| / |b| <= tolerance.
-class IccgSolver final : public PressureSolver {
+/// Preconditioned conjugate gradient, every pass parallel (TBB), optionally deflated by aggregates
+/// (AggregateDeflation.hpp: Saad et al. 2000's deflated CG, p kept A-orthogonal to the aggregates'
+/// indicator vectors). Sums are taken over fixed chunks of rows and added in chunk order, and the blocks
+/// and slabs depend on the row count only, so the result does not depend on the number of threads. Stops
+/// when |b - Ax| / |b| <= tolerance.
+template <class Preconditioner, bool kDeflated>
+class ConjugateGradientSolver final : public PressureSolver {
  public:
-  IccgSolver(double tolerance, int maxIterations) : tolerance_(tolerance), maxIterations_(maxIterations) {}
+  ConjugateGradientSolver(std::string name, double tolerance, int maxIterations)
+      : name_(std::move(name)), tolerance_(tolerance), maxIterations_(maxIterations) {}
 
   SolveReport solve(const SparseMatrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x) override {
     SolveReport report;
@@ -32,6 +37,7 @@ class IccgSolver final : public PressureSolver {
       return report;
     }
     preconditioner_.compute(a, blocksFor(n));
+    const bool deflate = kDeflated && deflation_.compute(a, blocksFor(n));
     r_.resize(n);
     z_.resize(n);
     p_.resize(n);
@@ -43,9 +49,20 @@ class IccgSolver final : public PressureSolver {
       return r_[i] * r_[i];
     });
     int iteration = 0;
+    if (deflate && rr > threshold) {  // x += Z E^-1 Z^T r: the residual then has no part along Z
+      deflation_.restrictToCoarse(r_, coarse_);
+      deflation_.solveCoarse(coarse_);
+      coarseActive_ = true;
+      forChunks(n, [&](Eigen::Index i) { x[i] += coarseValue(i); });
+      rr = chunkSum(n, [&](Eigen::Index i) {
+        r_[i] = b[i] - rowTimes(a, x, i);
+        return r_[i] * r_[i];
+      });
+    }
     if (rr > threshold) {
       preconditioner_.apply(r_, z_);
-      p_ = z_;
+      projectCoarse(deflate);
+      forChunks(n, [&](Eigen::Index i) { p_[i] = z_[i] - coarseValue(i); });
       double rz = dot(r_, z_);
       while (iteration < maxIterations_) {
         const double pq = chunkSum(n, [&](Eigen::Index i) {
@@ -64,7 +81,8 @@ class IccgSolver final : public PressureSolver {
         const double rzNext = dot(r_, z_);
         const double beta = rzNext / rz;
         rz = rzNext;
-        forChunks(n, [&](Eigen::Index i) { p_[i] = z_[i] + beta * p_[i]; });
+        projectCoarse(deflate);
+        forChunks(n, [&](Eigen::Index i) { p_[i] = z_[i] + beta * p_[i] - coarseValue(i); });
       }
     }
     report.iterations = iteration;
@@ -72,7 +90,7 @@ class IccgSolver final : public PressureSolver {
     report.converged = rr <= threshold;
     return report;
   }
-  std::string name() const override { return "iccg"; }
+  std::string name() const override { return name_; }
 
  private:
   static constexpr Eigen::Index kChunk = 2048;
@@ -85,6 +103,20 @@ class IccgSolver final : public PressureSolver {
     int blocks = 1;
     while (blocks < 16 && rows / (2 * blocks) >= 6000) blocks *= 2;
     return blocks;
+  }
+
+  /// coarse_ := E^{-1} W^T z (the part of z that p must not have), or nothing without deflation.
+  void projectCoarse(bool deflate) {
+    coarseActive_ = deflate;
+    if (!deflate) return;
+    deflation_.restrictProductToCoarse(z_, coarse_);
+    deflation_.solveCoarse(coarse_);
+  }
+  /// (Z coarse_)_i: the coarse value of row i's aggregate.
+  double coarseValue(Eigen::Index i) const {
+    if (!kDeflated || !coarseActive_) return 0.0;
+    const int c = deflation_.aggregateOf(static_cast<int>(i));
+    return c >= 0 ? coarse_[c] : 0.0;
   }
 
   static double rowTimes(const SparseMatrix& a, const Eigen::VectorXd& v, Eigen::Index i) {
@@ -117,18 +149,30 @@ class IccgSolver final : public PressureSolver {
     return chunkSum(u.size(), [&](Eigen::Index i) { return u[i] * v[i]; });
   }
 
+  std::string name_;
   double tolerance_;
   int maxIterations_;
-  BlockIncompleteCholesky preconditioner_;
-  Eigen::VectorXd r_, z_, p_, q_;
+  Preconditioner preconditioner_;
+  AggregateDeflation deflation_;
+  bool coarseActive_ = false;
+  Eigen::VectorXd r_, z_, p_, q_, coarse_;
   std::vector<double> partial_;
 };
 
 }  // namespace
 
 std::unique_ptr<PressureSolver> makePressureSolver(SolverKind kind, double tolerance, int maxIterations) {
-  if (kind == SolverKind::Cholmod) return makeCholmodSolver();
-  return std::make_unique<IccgSolver>(tolerance, maxIterations);
+  switch (kind) {
+    case SolverKind::Cholmod:
+      return makeCholmodSolver();
+    case SolverKind::Iccg:
+      return std::make_unique<ConjugateGradientSolver<BlockIncompleteCholesky, false>>("iccg", tolerance,
+                                                                                       maxIterations);
+    case SolverKind::DeflatedCg:
+      break;
+  }
+  return std::make_unique<ConjugateGradientSolver<BlockSymmetricGaussSeidel, true>>("deflated-cg", tolerance,
+                                                                                    maxIterations);
 }
 
 }  // namespace mpscave::sim

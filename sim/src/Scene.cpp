@@ -126,12 +126,13 @@ const std::vector<Section>& schema() {
            {"solver",
             Kind::Word,
             "",
-            "\"iccg\"",
-            "iccg (conjugate gradient, incomplete Cholesky) or cholmod (direct).",
+            "\"deflated-cg\"",
+            "deflated-cg (conjugate gradient, symmetric Gauss-Seidel, deflated by particle aggregates), iccg "
+            "(conjugate gradient, incomplete Cholesky) or cholmod (direct).",
             -kInf,
             kInf,
             false,
-            {"iccg", "cholmod"}},
+            {"deflated-cg", "iccg", "cholmod"}},
            {"tolerance", Kind::Number, "", "1e-6", "Relative residual |b - Ax| / |b| the solve must reach.",
             0, 0.5, true},
            {"max_iterations", Kind::Integer, "", "2000", "Iterations before the solve counts as failed.", 1,
@@ -561,7 +562,10 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
                                   : PressureSource::Divergence;
     s.densityEstimate =
         r.word("density") == "deformation" ? DensityEstimate::Deformation : DensityEstimate::NumberDensity;
-    s.solver = r.word("solver") == "cholmod" ? SolverKind::Cholmod : SolverKind::Iccg;
+    const std::string solver = r.word("solver");
+    s.solver = solver == "cholmod" ? SolverKind::Cholmod
+               : solver == "iccg"  ? SolverKind::Iccg
+                                   : SolverKind::DeflatedCg;
     s.tolerance = r.number("tolerance");
     s.maxIterations = r.integer("max_iterations");
     s.relaxation = r.number("relaxation");
@@ -653,11 +657,16 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
     int axes = 0;
     for (int a = 0; a < dim; ++a) axes += in.velocity[a] != 0.0;
     if (axes != 1)
-      throw InputError(file, ptr + "/velocity", "expected a velocity along exactly one axis (normal to the face)");
+      throw InputError(file, ptr + "/velocity",
+                       "expected a velocity along exactly one axis (normal to the face)");
     in.start = r.number("start");
     if (auto e = r.optionalNumber("end")) in.end = *e;
     if (!(in.end > in.start)) throw InputError(file, ptr + "/end", "expected end > start");
-    const int axis = [&] { int a = 0; while (in.velocity[a] == 0.0) ++a; return a; }();
+    const int axis = [&] {
+      int a = 0;
+      while (in.velocity[a] == 0.0) ++a;
+      return a;
+    }();
     if (in.zone.max[axis] - in.zone.min[axis] < s.l0)
       throw InputError(file, ptr, "the zone must be at least l0 long along the velocity");
     for (int a = 0; a < dim; ++a)
@@ -815,7 +824,15 @@ const char* toString(DensityEstimate d) {
   return d == DensityEstimate::Deformation ? "deformation" : "number-density";
 }
 const char* toString(SolverKind k) {
-  return k == SolverKind::Cholmod ? "cholmod" : "iccg";
+  switch (k) {
+    case SolverKind::Cholmod:
+      return "cholmod";
+    case SolverKind::Iccg:
+      return "iccg";
+    case SolverKind::DeflatedCg:
+      break;
+  }
+  return "deflated-cg";
 }
 
 }  // namespace mpscave::sim

@@ -1,6 +1,6 @@
-// The solver adapter: ICCG and CHOLMOD agree on an MPS-like system; warm start pays; a cluster without
-// any Dirichlet particle is detected and handled instead of reaching the solver; results do not depend on
-// the thread count.
+// The solver adapter: the conjugate gradients (deflated and ICCG) and CHOLMOD agree on an MPS-like
+// system; deflation cuts the iterations; warm start pays; a cluster without any Dirichlet particle is
+// detected and handled instead of reaching the solver; results do not depend on the thread count.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -30,45 +30,84 @@ SparseMatrix poisson(int n) {
   return a;
 }
 
+const SolverKind kIterative[] = {SolverKind::DeflatedCg, SolverKind::Iccg};
+
 }  // namespace
 
-TEST(PressureSolver, IccgAndCholmodAgree) {
-  const SparseMatrix a = poisson(40);
-  Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(a.rows(), -1.0, 2.0);
-  Eigen::VectorXd x1 = Eigen::VectorXd::Zero(a.rows()), x2 = x1;
-  auto iccg = makePressureSolver(SolverKind::Iccg, 1e-10, 1000);
+TEST(PressureSolver, ConjugateGradientsAndCholmodAgree) {
+  // Two separate clusters and identity rows (what the simulation makes of excluded particles) in one
+  // system: the deflation's aggregates must skip the identity rows and stay inside each cluster.
+  const SparseMatrix block = poisson(40);
+  const Eigen::Index m = block.rows(), identities = 7;
+  std::vector<Eigen::Triplet<double>> t;
+  for (int copy = 0; copy < 2; ++copy)
+    for (int k = 0; k < block.outerSize(); ++k)
+      for (SparseMatrix::InnerIterator it(block, k); it; ++it)
+        t.emplace_back(copy * (m + identities) + it.row(), copy * (m + identities) + it.col(),
+                       (copy + 1) * it.value());
+  for (Eigen::Index k = 0; k < identities; ++k) t.emplace_back(m + k, m + k, 1.0);
+  SparseMatrix a(2 * m + identities, 2 * m + identities);
+  a.setFromTriplets(t.begin(), t.end());
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(a.rows(), -1.0, 2.0);
   auto cholmod = makePressureSolver(SolverKind::Cholmod, 1e-10, 1000);
-  const SolveReport r1 = iccg->solve(a, b, x1);
-  const SolveReport r2 = cholmod->solve(a, b, x2);
-  EXPECT_TRUE(r1.converged);
-  EXPECT_TRUE(r2.converged);
-  EXPECT_GT(r1.iterations, 0);
-  EXPECT_LT(r1.residual, 1e-10);
-  EXPECT_LT(r2.residual, 1e-12);
-  EXPECT_LT((x1 - x2).norm() / x2.norm(), 1e-8);
-  EXPECT_EQ(iccg->name(), "iccg");
+  Eigen::VectorXd exact = Eigen::VectorXd::Zero(a.rows());
+  const SolveReport direct = cholmod->solve(a, b, exact);
+  EXPECT_TRUE(direct.converged);
+  EXPECT_LT(direct.residual, 1e-12);
   EXPECT_EQ(cholmod->name(), "cholmod");
+  for (SolverKind kind : kIterative) {
+    auto solver = makePressureSolver(kind, 1e-10, 1000);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(a.rows());
+    const SolveReport r = solver->solve(a, b, x);
+    EXPECT_EQ(solver->name(), toString(kind));
+    EXPECT_TRUE(r.converged) << toString(kind);
+    EXPECT_GT(r.iterations, 0) << toString(kind);
+    EXPECT_LT(r.residual, 1e-10) << toString(kind);
+    EXPECT_LT((x - exact).norm() / exact.norm(), 1e-8) << toString(kind);
+  }
+}
+
+TEST(PressureSolver, DeflationCutsTheIterations) {
+  // The iterations an incomplete factorisation needs grow with the system's width (its slow modes span
+  // the whole domain); the aggregates take those modes. 10,000 and 40,000 unknowns, tolerance 1e-6:
+  // deflation needs less than half of ICCG's iterations, and grows less with the size.
+  int iterations[2][2];
+  for (int size = 0; size < 2; ++size) {
+    const SparseMatrix a = poisson(size == 0 ? 100 : 200);
+    const Eigen::VectorXd b = Eigen::VectorXd::Ones(a.rows());
+    for (int k = 0; k < 2; ++k) {
+      Eigen::VectorXd x = Eigen::VectorXd::Zero(a.rows());
+      const SolveReport r = makePressureSolver(kIterative[k], 1e-6, 2000)->solve(a, b, x);
+      EXPECT_TRUE(r.converged);
+      iterations[size][k] = r.iterations;
+    }
+  }
+  for (int size = 0; size < 2; ++size) EXPECT_LT(2 * iterations[size][0], iterations[size][1]) << size;
+  EXPECT_LT(iterations[1][0] - iterations[0][0], iterations[1][1] - iterations[0][1]);
 }
 
 TEST(PressureSolver, WarmStartNeedsFewerIterations) {
   const SparseMatrix a = poisson(40);
   const Eigen::VectorXd b = Eigen::VectorXd::Ones(a.rows());
-  auto iccg = makePressureSolver(SolverKind::Iccg, 1e-6, 1000);
-  Eigen::VectorXd cold = Eigen::VectorXd::Zero(a.rows());
-  const int coldIterations = iccg->solve(a, b, cold).iterations;
-  Eigen::VectorXd warm = cold;
-  const Eigen::VectorXd bNext = (1.0 + 1e-4) * b;  // the next step's system differs a little
-  const int warmIterations = iccg->solve(a, bNext, warm).iterations;
-  EXPECT_LT(warmIterations, coldIterations / 2);
+  for (SolverKind kind : kIterative) {
+    auto solver = makePressureSolver(kind, 1e-6, 1000);
+    Eigen::VectorXd cold = Eigen::VectorXd::Zero(a.rows());
+    const int coldIterations = solver->solve(a, b, cold).iterations;
+    Eigen::VectorXd warm = cold;
+    const Eigen::VectorXd bNext = (1.0 + 1e-4) * b;  // the next step's system differs a little
+    const int warmIterations = solver->solve(a, bNext, warm).iterations;
+    EXPECT_LT(2 * warmIterations, coldIterations) << toString(kind);
+  }
 }
 
 TEST(PressureSolver, ReportsNonConvergence) {
   const SparseMatrix a = poisson(40);
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(a.rows());
-  auto iccg = makePressureSolver(SolverKind::Iccg, 1e-12, 2);
-  const SolveReport r = iccg->solve(a, Eigen::VectorXd::Ones(a.rows()), x);
-  EXPECT_FALSE(r.converged);
-  EXPECT_EQ(r.iterations, 2);
+  for (SolverKind kind : kIterative) {
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(a.rows());
+    const SolveReport r = makePressureSolver(kind, 1e-12, 2)->solve(a, Eigen::VectorXd::Ones(a.rows()), x);
+    EXPECT_FALSE(r.converged) << toString(kind);
+    EXPECT_EQ(r.iterations, 2) << toString(kind);
+  }
 }
 
 TEST(PressureSolver, ClusterWithoutDirichletIsHandled) {
@@ -99,25 +138,29 @@ TEST(PressureSolver, ResultsDoNotDependOnTheThreadCount) {
   // dam break with about 13,000 unknowns.
   const SparseMatrix a = poisson(130);
   const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(a.rows(), -1.0, 2.0);
-  Eigen::VectorXd x[2];
-  int iterations[2];
+  Eigen::VectorXd x[2][2];
+  int iterations[2][2];
   Scene scene = test::shippedScene("dam_break_2d.json");
   scene.l0 = 0.0013;
   std::vector<Eigen::Vector3f> positions[2];
   for (int threads = 1; threads <= 2; ++threads) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                               static_cast<std::size_t>(threads));
-    x[threads - 1] = Eigen::VectorXd::Zero(a.rows());
-    iterations[threads - 1] =
-        makePressureSolver(SolverKind::Iccg, 1e-8, 1000)->solve(a, b, x[threads - 1]).iterations;
+    for (int k = 0; k < 2; ++k) {
+      x[k][threads - 1] = Eigen::VectorXd::Zero(a.rows());
+      iterations[k][threads - 1] =
+          makePressureSolver(kIterative[k], 1e-8, 1000)->solve(a, b, x[k][threads - 1]).iterations;
+    }
     auto sim = Simulation::create(scene);
     std::size_t unknowns = 0;
     for (int k = 0; k < 8; ++k) unknowns = sim->step().unknowns;
     EXPECT_GT(unknowns, 12000u);
     positions[threads - 1] = sim->snapshot().positions;
   }
-  EXPECT_EQ(iterations[0], iterations[1]);
-  EXPECT_TRUE(x[0] == x[1]);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(iterations[k][0], iterations[k][1]) << toString(kIterative[k]);
+    EXPECT_TRUE(x[k][0] == x[k][1]) << toString(kIterative[k]);
+  }
   ASSERT_EQ(positions[0].size(), positions[1].size());
   EXPECT_TRUE(positions[0] == positions[1]);
 }

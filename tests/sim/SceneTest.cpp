@@ -58,7 +58,7 @@ TEST(Scene, DefaultsComeFromTheTable) {
   EXPECT_DOUBLE_EQ(s.gravity[1], -9.81);
   EXPECT_EQ(s.source, PressureSource::Derived);
   EXPECT_EQ(s.densityEstimate, DensityEstimate::NumberDensity);
-  EXPECT_EQ(s.solver, SolverKind::Iccg);
+  EXPECT_EQ(s.solver, SolverKind::DeflatedCg);
   EXPECT_EQ(s.stepMode, TimeStepMode::Adaptive);
   ASSERT_TRUE(s.tank.has_value());
   ASSERT_EQ(s.tank->open.size(), 1u);

@@ -27,8 +27,10 @@ class PressureSolver {
   virtual std::string name() const = 0;
 };
 
-/// kind iccg: conjugate gradient with an incomplete Cholesky preconditioner, stopping at `tolerance`
-/// relative residual or after maxIterations; kind cholmod: SuiteSparse CHOLMOD's Cholesky factorisation.
+/// kind deflated-cg: conjugate gradient with a symmetric Gauss-Seidel preconditioner, deflated by
+/// aggregates of neighbouring unknowns; kind iccg: conjugate gradient with an incomplete Cholesky
+/// preconditioner; both stop at `tolerance` relative residual or after maxIterations. Kind cholmod:
+/// SuiteSparse CHOLMOD's Cholesky factorisation.
 std::unique_ptr<PressureSolver> makePressureSolver(SolverKind kind, double tolerance, int maxIterations);
 
 }  // namespace mpscave::sim

@@ -12,7 +12,7 @@ namespace mpscave::sim {
 
 enum class PressureSource { Derived, Density, Divergence, Mixed };  ///< docs/method.md eq. 37, 34, div, mixed
 enum class DensityEstimate { NumberDensity, Deformation };          ///< Rho* from n*/n0 or from eq. 22
-enum class SolverKind { Iccg, Cholmod };
+enum class SolverKind { DeflatedCg, Iccg, Cholmod };
 enum class TimeStepMode { Fixed, Adaptive };
 enum class NegativePressure { Clamp, Keep };
 enum class GradientScheme {
@@ -48,8 +48,8 @@ struct Tank {
 /// face's area times the speed. Instead of simulating the reservoir the water comes from.
 struct Inflow {
   Box zone;
-  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  ///< m/s, along one axis
-  double start = 0.0;                                  ///< s
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();    ///< m/s, along one axis
+  double start = 0.0;                                    ///< s
   double end = std::numeric_limits<double>::infinity();  ///< s
 };
 
@@ -107,7 +107,7 @@ struct Scene {
   // Pressure (process 2)
   PressureSource source = PressureSource::Derived;
   DensityEstimate densityEstimate = DensityEstimate::NumberDensity;
-  SolverKind solver = SolverKind::Iccg;
+  SolverKind solver = SolverKind::DeflatedCg;
   double tolerance = 1e-6;  ///< relative residual of the pressure solve
   int maxIterations = 2000;
   double relaxation = 0.3;       ///< weight of the density deviation in the derived and density sources
