@@ -8,8 +8,8 @@
 //
 //   mpscave_bench_scenes [--seconds 0.2] [--from T] [--threads 2] [--fps 30] [--only NAME]
 
-#include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -35,8 +35,8 @@ struct Window {
 };
 
 /// Simulated seconds per wall second over the window, with or without a surface per frame.
-double factor(const sim::Scene& scene, const app::SceneGeometry& geometry, Window& w, double fps, bool surface,
-              double& surfaceMs) {
+double factor(const sim::Scene& scene, const app::SceneGeometry& geometry, Window& w, double fps,
+              bool surface, double& surfaceMs) {
   auto simulation = app::createSimulation(scene, geometry);
   while (simulation->time() < w.from - 1e-12) simulation->step(w.from - simulation->time());
   w.fluidFrom = simulation->particleCount(sim::ParticleType::Fluid);
@@ -77,37 +77,53 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "Worker threads");
   app.add_option("--fps", fps, "Frames per simulated second (one surface each)");
   app.add_option("--only", only, "One scene (file name without .json)");
+  std::vector<std::string> solvers;
+  app.add_option("--solver", solvers,
+                 "Pressure solvers to run each scene with, one after the other (default: the scene's own)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"deflated-cg", "iccg", "cholmod"}));
   CLI11_PARSE(app, argc, argv);
-  tbb::global_control control(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+  if (solvers.empty()) solvers.emplace_back();
+  tbb::global_control control(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(threads));
   std::vector<std::filesystem::path> files;
   for (const auto& e : std::filesystem::directory_iterator(std::string(MPSCAVE_ASSETS) + "/scenes"))
-    if (e.path().extension() == ".json" && (only.empty() || e.path().stem() == only)) files.push_back(e.path());
+    if (e.path().extension() == ".json" && (only.empty() || e.path().stem() == only))
+      files.push_back(e.path());
   std::sort(files.begin(), files.end());
-  std::printf("%-16s %4s %8s %13s %14s %14s %17s %10s  %s\n", "scene", "dim", "l0 (m)", "window (s)",
-              "fluid", "sim s/wall s", "+surface s/wall s", "surface ms", "live?");
-  for (const auto& f : files) {
-    const sim::Scene scene = sim::loadScene(f.string());
-    const app::SceneGeometry geometry = app::loadSceneGeometry(scene);
-    double start = from;
-    if (start < 0) {
-      start = 0.0;
-      for (const auto& in : scene.inflows) start = std::max(start, std::min(in.end, scene.endTime) - seconds);
+  std::printf("%-16s %-11s %4s %8s %13s %14s %14s %17s %10s  %s\n", "scene", "solver", "dim", "l0 (m)",
+              "window (s)", "fluid", "sim s/wall s", "+surface s/wall s", "surface ms", "live?");
+  for (const auto& f : files)
+    for (const std::string& solver : solvers) {
+      sim::Scene scene = sim::loadScene(f.string());
+      for (sim::SolverKind kind :
+           {sim::SolverKind::DeflatedCg, sim::SolverKind::Iccg, sim::SolverKind::Cholmod})
+        if (solver == sim::toString(kind)) scene.solver = kind;
+      const app::SceneGeometry geometry = app::loadSceneGeometry(scene);
+      double start = from;
+      if (start < 0) {
+        start = 0.0;
+        for (const auto& in : scene.inflows)
+          start = std::max(start, std::min(in.end, scene.endTime) - seconds);
+      }
+      Window w;
+      w.until = std::min(scene.endTime, start + seconds);
+      w.from = std::max(0.0, w.until - seconds);
+      double surfaceMs = 0.0, ignored = 0.0;
+      const double alone = factor(scene, geometry, w, fps, false, ignored);
+      const double withSurface = factor(scene, geometry, w, fps, true, surfaceMs);
+      const std::string window =
+          std::to_string(w.from).substr(0, 4) + "-" + std::to_string(w.until).substr(0, 4);
+      const std::string fluid = w.fluidFrom == w.fluidUntil
+                                    ? std::to_string(w.fluidFrom)
+                                    : std::to_string(w.fluidFrom) + "-" + std::to_string(w.fluidUntil);
+      std::printf("%-16s %-11s %4d %8.4g %13s %14s %14.3f %17.3f %10.1f  %s\n", f.stem().string().c_str(),
+                  sim::toString(scene.solver), scene.dimension, scene.l0, window.c_str(), fluid.c_str(),
+                  alone, withSurface, surfaceMs, withSurface >= 1.0 ? "yes" : "no: bake and play");
+      std::fflush(stdout);
     }
-    Window w;
-    w.until = std::min(scene.endTime, start + seconds);
-    w.from = std::max(0.0, w.until - seconds);
-    double surfaceMs = 0.0, ignored = 0.0;
-    const double alone = factor(scene, geometry, w, fps, false, ignored);
-    const double withSurface = factor(scene, geometry, w, fps, true, surfaceMs);
-    const std::string window = std::to_string(w.from).substr(0, 4) + "-" + std::to_string(w.until).substr(0, 4);
-    const std::string fluid = w.fluidFrom == w.fluidUntil ? std::to_string(w.fluidFrom)
-                                                          : std::to_string(w.fluidFrom) + "-" + std::to_string(w.fluidUntil);
-    std::printf("%-16s %4d %8.4g %13s %14s %14.3f %17.3f %10.1f  %s\n", f.stem().string().c_str(), scene.dimension,
-                scene.l0, window.c_str(), fluid.c_str(), alone, withSurface, surfaceMs,
-                withSurface >= 1.0 ? "yes" : "no: bake and play");
-    std::fflush(stdout);
-  }
-  std::printf("(%.2g simulated s of each scene, %d threads, a surface every 1/%g s; rendering not included)\n",
-              seconds, threads, fps);
+  std::printf(
+      "(%.2g simulated s of each scene, %d threads, a surface every 1/%g s; rendering not included)\n",
+      seconds, threads, fps);
   return 0;
 }

@@ -37,7 +37,7 @@ class ConjugateGradientSolver final : public PressureSolver {
       return report;
     }
     preconditioner_.compute(a, blocksFor(n));
-    const bool deflate = kDeflated && deflation_.compute(a, blocksFor(n));
+    const bool deflate = kDeflated && deflation_.compute(a, slabsFor(n));
     r_.resize(n);
     z_.resize(n);
     p_.resize(n);
@@ -99,10 +99,16 @@ class ConjugateGradientSolver final : public PressureSolver {
   /// costs iterations (3D dam break, 30,000 rows: 31.7 mean iterations whole, 41 in four blocks) and
   /// buys parallel triangular solves (there: 1.8 ms per iteration whole, 0.7 ms in four blocks on two
   /// threads); small systems stay whole. A count from the rows alone keeps runs thread-count independent.
-  static int blocksFor(Eigen::Index rows) {
-    int blocks = 1;
-    while (blocks < 16 && rows / (2 * blocks) >= 6000) blocks *= 2;
-    return blocks;
+  static int blocksFor(Eigen::Index rows) { return powerOfTwoParts(rows, 6000); }
+  /// Deflation's setup slabs (aggregates stay inside one): at least 3,000 rows each, so that systems of
+  /// 6,000 rows and more set up on two threads (flood_room knee-deep, 11,500 rows: 2.4 -> 1.7 ms). Rows
+  /// in cell order make a slab a layer of the domain; thinner ones cut aggregates in thin water.
+  static int slabsFor(Eigen::Index rows) { return powerOfTwoParts(rows, 3000); }
+  /// The largest power of two, at most 16, that leaves at least `minimum` rows per part.
+  static int powerOfTwoParts(Eigen::Index rows, Eigen::Index minimum) {
+    int parts = 1;
+    while (parts < 16 && rows / (2 * parts) >= minimum) parts *= 2;
+    return parts;
   }
 
   /// coarse_ := E^{-1} W^T z (the part of z that p must not have), or nothing without deflation.
