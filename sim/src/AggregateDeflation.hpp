@@ -18,6 +18,8 @@
 #include <cmath>
 #include <vector>
 
+#include "SparseDot.hpp"
+
 namespace mpscave::sim {
 
 class AggregateDeflation {
@@ -114,9 +116,7 @@ class AggregateDeflation {
   void restrictProductToCoarse(const Eigen::VectorXd& v, Eigen::VectorXd& g) const {
     g.resize(k_);
     tbb::parallel_for(0, k_, [&](int c) {
-      double s = 0.0;
-      for (int q = wtStart_[c]; q < wtStart_[c + 1]; ++q) s += wtVal_[q] * v[wtCol_[q]];
-      g[c] = s;
+      g[c] = sparseDot(wtVal_.data(), wtCol_.data(), wtStart_[c], wtStart_[c + 1], v);
     });
   }
   /// g := E^{-1} g.

@@ -13,6 +13,8 @@
 #include <cmath>
 #include <vector>
 
+#include "SparseDot.hpp"
+
 namespace mpscave::sim {
 
 class BlockIncompleteCholesky {
@@ -80,9 +82,8 @@ class BlockIncompleteCholesky {
   void apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
     forEachBlock([&](int first, int last) {
       for (int i = first; i < last; ++i) {  // L y = r
-        double s = r[i];
-        for (int q = rowStart_[i]; q < rowStart_[i + 1] - 1; ++q) s -= val_[q] * z[col_[q]];
-        z[i] = s * inverseDiagonal_[static_cast<std::size_t>(i)];
+        z[i] = (r[i] - sparseDot(val_.data(), col_.data(), rowStart_[i], rowStart_[i + 1] - 1, z)) *
+               inverseDiagonal_[static_cast<std::size_t>(i)];
       }
       for (int i = last - 1; i >= first; --i) {  // L^T z = y
         const double zi = z[i] * inverseDiagonal_[static_cast<std::size_t>(i)];

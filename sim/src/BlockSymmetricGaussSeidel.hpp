@@ -13,6 +13,8 @@
 #include <algorithm>
 #include <vector>
 
+#include "SparseDot.hpp"
+
 namespace mpscave::sim {
 
 class BlockSymmetricGaussSeidel {
@@ -49,14 +51,10 @@ class BlockSymmetricGaussSeidel {
   void apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
     forEachBlock([&](int first, int last) {
       for (int i = first; i < last; ++i) {  // (D + L) w = r
-        double s = r[i];
-        for (int p = lowerBegin_[i]; p < diagonalAt_[i]; ++p) s -= value_[p] * z[inner_[p]];
-        z[i] = s * inverseDiagonal_[i];
+        z[i] = (r[i] - sparseDot(value_, inner_, lowerBegin_[i], diagonalAt_[i], z)) * inverseDiagonal_[i];
       }
       for (int i = last - 1; i >= first; --i) {  // (D + U) z = D w
-        double s = 0.0;
-        for (int p = diagonalAt_[i] + 1; p < upperEnd_[i]; ++p) s += value_[p] * z[inner_[p]];
-        z[i] -= s * inverseDiagonal_[i];
+        z[i] -= sparseDot(value_, inner_, diagonalAt_[i] + 1, upperEnd_[i], z) * inverseDiagonal_[i];
       }
     });
   }

@@ -9,6 +9,7 @@
 #include "AggregateDeflation.hpp"
 #include "BlockIncompleteCholesky.hpp"
 #include "BlockSymmetricGaussSeidel.hpp"
+#include "SparseDot.hpp"
 
 namespace mpscave::sim {
 
@@ -126,11 +127,7 @@ class ConjugateGradientSolver final : public PressureSolver {
   }
 
   static double rowTimes(const SparseMatrix& a, const Eigen::VectorXd& v, Eigen::Index i) {
-    const int* inner = a.innerIndexPtr();
-    const double* value = a.valuePtr();
-    double s = 0.0;
-    for (int k = a.outerIndexPtr()[i]; k < a.outerIndexPtr()[i + 1]; ++k) s += value[k] * v[inner[k]];
-    return s;
+    return sparseDot(a.valuePtr(), a.innerIndexPtr(), a.outerIndexPtr()[i], a.outerIndexPtr()[i + 1], v);
   }
   template <class F>
   static void forChunks(Eigen::Index n, F&& f) {
