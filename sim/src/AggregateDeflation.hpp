@@ -18,7 +18,7 @@
 #include <cmath>
 #include <vector>
 
-#include "SparseDot.hpp"
+#include "SparseKernels.hpp"
 
 namespace mpscave::sim {
 
@@ -31,13 +31,14 @@ class AggregateDeflation {
   template <class Matrix>
   bool compute(const Matrix& a, int slabs) {
     const int n = static_cast<int>(a.rows());
-    slabs = std::max(1, std::min(slabs, n));
+    splitRows(n, slabs, slabStart_);
+    slabs = static_cast<int>(slabStart_.size()) - 1;
     slab_.resize(static_cast<std::size_t>(slabs));
     agg_.resize(static_cast<std::size_t>(n));
     tbb::parallel_for(0, slabs, [&](int s) {
       Slab& slab = slab_[static_cast<std::size_t>(s)];
-      slab.first = static_cast<int>(static_cast<long long>(n) * s / slabs);
-      slab.last = static_cast<int>(static_cast<long long>(n) * (s + 1) / slabs);
+      slab.first = slabStart_[static_cast<std::size_t>(s)];
+      slab.last = slabStart_[static_cast<std::size_t>(s) + 1];
       aggregate(a, slab);
     });
     // Global aggregate numbers: slab by slab.
@@ -258,6 +259,7 @@ class AggregateDeflation {
 
   int k_ = 0;
   int epoch_ = 0;
+  std::vector<int> slabStart_;
   std::vector<Slab> slab_;
   std::vector<int> agg_;
   std::vector<int> memberStart_, members_;

@@ -13,7 +13,7 @@
 #include <cmath>
 #include <vector>
 
-#include "SparseDot.hpp"
+#include "SparseKernels.hpp"
 
 namespace mpscave::sim {
 
@@ -27,10 +27,7 @@ class BlockIncompleteCholesky {
     const int* outer = a.outerIndexPtr();
     const int* inner = a.innerIndexPtr();
     const double* value = a.valuePtr();
-    blocks = std::max(1, std::min(blocks, n));
-    blockStart_.resize(static_cast<std::size_t>(blocks) + 1);
-    for (int b = 0; b <= blocks; ++b)
-      blockStart_[static_cast<std::size_t>(b)] = static_cast<int>(static_cast<long long>(n) * b / blocks);
+    splitRows(n, blocks, blockStart_);
     // Pattern of L: the lower triangle of A within the row's block, row by row (diagonal last).
     rowStart_.assign(static_cast<std::size_t>(n) + 1, 0);
     forEachBlock([&](int first, int last) {

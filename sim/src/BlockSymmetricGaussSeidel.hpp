@@ -13,7 +13,7 @@
 #include <algorithm>
 #include <vector>
 
-#include "SparseDot.hpp"
+#include "SparseKernels.hpp"
 
 namespace mpscave::sim {
 
@@ -27,10 +27,7 @@ class BlockSymmetricGaussSeidel {
     outer_ = a.outerIndexPtr();
     inner_ = a.innerIndexPtr();
     value_ = a.valuePtr();
-    blocks = std::max(1, std::min(blocks, n));
-    blockStart_.resize(static_cast<std::size_t>(blocks) + 1);
-    for (int b = 0; b <= blocks; ++b)
-      blockStart_[static_cast<std::size_t>(b)] = static_cast<int>(static_cast<long long>(n) * b / blocks);
+    splitRows(n, blocks, blockStart_);
     lowerBegin_.resize(static_cast<std::size_t>(n));
     diagonalAt_.resize(static_cast<std::size_t>(n));
     upperEnd_.resize(static_cast<std::size_t>(n));

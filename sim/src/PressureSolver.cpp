@@ -9,7 +9,7 @@
 #include "AggregateDeflation.hpp"
 #include "BlockIncompleteCholesky.hpp"
 #include "BlockSymmetricGaussSeidel.hpp"
-#include "SparseDot.hpp"
+#include "SparseKernels.hpp"
 
 namespace mpscave::sim {
 

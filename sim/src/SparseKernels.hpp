@@ -1,0 +1,36 @@
+#pragma once
+// Pieces shared by the pressure solve's passes.
+
+#include <algorithm>
+#include <vector>
+
+namespace mpscave::sim {
+
+/// The inner loop of every sparse pass of the pressure solve: the sum of value[p] * v[index[p]] over
+/// [begin, end). Four partial sums: one running sum waits a floating-point add's latency per entry (an MPS
+/// row has 30 and more), four keep the loads and multiplies busy. The order of the sums is fixed, so
+/// results stay the same from run to run and for any thread count.
+template <class Value, class Vector>
+inline double sparseDot(const Value* value, const int* index, int begin, int end, const Vector& v) {
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  int p = begin;
+  for (; p + 4 <= end; p += 4) {
+    s0 += value[p] * v[index[p]];
+    s1 += value[p + 1] * v[index[p + 1]];
+    s2 += value[p + 2] * v[index[p + 2]];
+    s3 += value[p + 3] * v[index[p + 3]];
+  }
+  for (; p < end; ++p) s0 += value[p] * v[index[p]];
+  return (s0 + s1) + (s2 + s3);
+}
+
+/// Boundaries of `parts` contiguous ranges of nearly equal size over [0, n): parts + 1 values, at least
+/// one range (at most n).
+inline void splitRows(int n, int parts, std::vector<int>& start) {
+  parts = std::max(1, std::min(parts, n));
+  start.resize(static_cast<std::size_t>(parts) + 1);
+  for (int b = 0; b <= parts; ++b)
+    start[static_cast<std::size_t>(b)] = static_cast<int>(static_cast<long long>(n) * b / parts);
+}
+
+}  // namespace mpscave::sim
