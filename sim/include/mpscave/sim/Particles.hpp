@@ -138,15 +138,17 @@ struct Operators {
                                   double reGradient, double reLaplacian, PairStore<Dim>& out,
                                   std::size_t at) {
     const double reach2 = std::pow(std::max(reGradient, reLaplacian), 2);
+    const bool sameRadius = reGradient == reLaplacian;  // 3D scenes: one division a pair, not two
     std::size_t k = at;
     for (std::uint32_t j : candidates) {
       const Vec r = x[j] - x[i];
       const double r2 = r.squaredNorm();
       if (r2 >= reach2 || r2 == 0.0) continue;
       const double d = std::sqrt(r2);
+      const double wGradient = weight(d, reGradient);
       out.r[k] = r;
-      out.wGradient[k] = weight(d, reGradient);
-      out.wLaplacian[k] = weight(d, reLaplacian);
+      out.wGradient[k] = wGradient;
+      out.wLaplacian[k] = sameRadius ? wGradient : weight(d, reLaplacian);
       out.j[k++] = j;
     }
     return k - at;
