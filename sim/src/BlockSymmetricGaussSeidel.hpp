@@ -2,10 +2,10 @@
 // Symmetric Gauss-Seidel preconditioner M = (D + L) D^{-1} (D + L)^T of each diagonal block of A (block
 // Jacobi over SSOR with omega = 1): one forward and one backward sweep over A's own entries, no
 // factorisation. Next to deflation (AggregateDeflation.hpp), which takes the smooth error modes, it
-// costs less than IC(0) for what it does: IC(0)'s factorisation is a quarter of a deflated solve, and
-// the iterations it saves there are one in ten (MPS matrices, 2D and 3D dam breaks: README, Pressure
-// solve). Blocks as in BlockIncompleteCholesky.hpp: contiguous rows, couplings between blocks dropped,
-// blocks applied in parallel.
+// costs less than IC(0) for what it does: under deflation IC(0) saved one iteration in fourteen (2D dam
+// break, 5,000 rows) while its factorisation took a quarter of the solve. Blocks as in
+// BlockIncompleteCholesky.hpp: contiguous rows, couplings between blocks dropped, blocks applied in
+// parallel.
 
 #include <tbb/parallel_for.h>
 
