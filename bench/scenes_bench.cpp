@@ -96,9 +96,7 @@ int main(int argc, char** argv) {
   for (const auto& f : files)
     for (const std::string& solver : solvers) {
       sim::Scene scene = sim::loadScene(f.string());
-      for (sim::SolverKind kind :
-           {sim::SolverKind::DeflatedCg, sim::SolverKind::Iccg, sim::SolverKind::Cholmod})
-        if (solver == sim::toString(kind)) scene.solver = kind;
+      if (!solver.empty()) scene.solver = sim::solverKindFromWord(solver);
       const app::SceneGeometry geometry = app::loadSceneGeometry(scene);
       double start = from;
       if (start < 0) {

@@ -77,8 +77,7 @@ int main(int argc, char** argv) {
         Scene scene = loadScene(std::string(MPSCAVE_ASSETS) + "/scenes/" + c.scene);
         scene.l0 = spacingFor(scene, c.fluidTarget);
         scene.tolerance = tolerance;
-        for (SolverKind kind : {SolverKind::DeflatedCg, SolverKind::Iccg, SolverKind::Cholmod})
-          if (solver == toString(kind)) scene.solver = kind;
+        scene.solver = solverKindFromWord(solver);
         auto sim = Simulation::create(scene);
         runSimulation(*sim, warmup, {});
         const PhaseTimes before = sim->phaseTimes();

@@ -85,14 +85,15 @@ class AggregateDeflation {
     wtVal_.resize(entries);
     triplets_.clear();
     triplets_.reserve(triplets);
+    int base = 0;  // the slab's first entry in W^T
     for (const Slab& slab : slab_) {
-      const int base = slab.offset == 0 ? 0 : wtStart_[slab.offset];
       for (int c = 0; c < slab.count; ++c) wtStart_[slab.offset + c] = base + slab.wtStart[c];
       std::copy(slab.wtCol.begin(), slab.wtCol.end(), wtCol_.begin() + base);
       std::copy(slab.wtVal.begin(), slab.wtVal.end(), wtVal_.begin() + base);
-      wtStart_[slab.offset + slab.count] = base + static_cast<int>(slab.wtCol.size());
+      base += static_cast<int>(slab.wtCol.size());
       triplets_.insert(triplets_.end(), slab.coarse.begin(), slab.coarse.end());
     }
+    wtStart_[k_] = base;
     epoch_ += k_;
     coarseMatrix_.resize(k_, k_);
     coarseMatrix_.setFromTriplets(triplets_.begin(), triplets_.end());

@@ -57,13 +57,18 @@ void NeighbourGrid<Dim>::bin(const std::vector<Vec>& x) {
 }
 
 template <int Dim>
+void NeighbourGrid<Dim>::orderByCell(std::vector<std::uint32_t>& order) {
+  // Counting sort of the binned particles by cell (stable).
+  next_.assign(cellStart_.begin(), cellStart_.end() - 1);
+  order.resize(cellOfParticle_.size());
+  for (std::size_t i = 0; i < cellOfParticle_.size(); ++i)
+    order[next_[static_cast<std::size_t>(cellOfParticle_[i])]++] = static_cast<std::uint32_t>(i);
+}
+
+template <int Dim>
 void NeighbourGrid<Dim>::computeOrder(const std::vector<Vec>& x, std::vector<std::uint32_t>& order) {
   bin(x);
-  // Counting sort by cell (stable).
-  next_.assign(cellStart_.begin(), cellStart_.end() - 1);
-  order.resize(x.size());
-  for (std::size_t i = 0; i < x.size(); ++i)
-    order[next_[static_cast<std::size_t>(cellOfParticle_[i])]++] = static_cast<std::uint32_t>(i);
+  orderByCell(order);
   // The bins as they are after the caller's permutation, for buildLists(..., sorted = true).
   sortedCells_.resize(x.size());
   for (std::size_t k = 0; k < x.size(); ++k) sortedCells_[k] = cellOfParticle_[order[k]];
@@ -82,13 +87,8 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
   }
   // Particles out of cell order (moved since they were sorted: the collisions' rebuild, lists at the
   // previous positions) are reached through a cell-ordered index, and each list is sorted after.
-  const bool indirect = !std::is_sorted(cellOfParticle_.begin(), cellOfParticle_.end());
-  if (indirect) {
-    next_.assign(cellStart_.begin(), cellStart_.end() - 1);
-    inCellOrder_.resize(x.size());
-    for (std::size_t i = 0; i < x.size(); ++i)
-      inCellOrder_[next_[static_cast<std::size_t>(cellOfParticle_[i])]++] = static_cast<std::uint32_t>(i);
-  }
+  const bool indirect = !sorted && !std::is_sorted(cellOfParticle_.begin(), cellOfParticle_.end());
+  if (indirect) orderByCell(inCellOrder_);
   if (nearFluidOnly) {
     // Cells within two list radii of a cell holding fluid: far enough to see every particle a wet
     // particle's operators touch. A separable dilation, one pass per axis.
@@ -150,18 +150,17 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
       const std::uint32_t e = cellStart_[static_cast<std::size_t>(base + hi[0] + 1)];
       if (list.size() < used + (e - b)) list.resize(2 * (used + (e - b)));
       std::uint32_t* slot = list.data();
-      if (indirect) {
+      auto scan = [&](auto particleAt) {
         for (std::uint32_t k = b; k < e; ++k) {
-          const std::uint32_t j = inCellOrder_[k];
+          const std::uint32_t j = particleAt(k);
           slot[used] = j;
           used += static_cast<std::size_t>(((x[j] - xi).squaredNorm() < r2) & (j != self));
         }
-      } else {
-        for (std::uint32_t j = b; j < e; ++j) {
-          slot[used] = j;
-          used += static_cast<std::size_t>(((x[j] - xi).squaredNorm() < r2) & (j != self));
-        }
-      }
+      };
+      if (indirect)
+        scan([&](std::uint32_t k) { return inCellOrder_[k]; });
+      else
+        scan([](std::uint32_t k) { return k; });
     };
     const std::size_t first = used;
     if constexpr (Dim == 2) {

@@ -53,8 +53,7 @@ class ConjugateGradientSolver final : public PressureSolver {
     if (deflate && rr > threshold) {  // x += Z E^-1 Z^T r: the residual then has no part along Z
       deflation_.restrictToCoarse(r_, coarse_);
       deflation_.solveCoarse(coarse_);
-      coarseActive_ = true;
-      forChunks(n, [&](Eigen::Index i) { x[i] += coarseValue(i); });
+      forChunks(n, [&](Eigen::Index i) { x[i] += coarseValue(deflate, i); });
       rr = chunkSum(n, [&](Eigen::Index i) {
         r_[i] = b[i] - rowTimes(a, x, i);
         return r_[i] * r_[i];
@@ -63,7 +62,7 @@ class ConjugateGradientSolver final : public PressureSolver {
     if (rr > threshold) {
       preconditioner_.apply(r_, z_);
       projectCoarse(deflate);
-      forChunks(n, [&](Eigen::Index i) { p_[i] = z_[i] - coarseValue(i); });
+      forChunks(n, [&](Eigen::Index i) { p_[i] = z_[i] - coarseValue(deflate, i); });
       double rz = dot(r_, z_);
       while (iteration < maxIterations_) {
         const double pq = chunkSum(n, [&](Eigen::Index i) {
@@ -83,7 +82,7 @@ class ConjugateGradientSolver final : public PressureSolver {
         const double beta = rzNext / rz;
         rz = rzNext;
         projectCoarse(deflate);
-        forChunks(n, [&](Eigen::Index i) { p_[i] = z_[i] + beta * p_[i] - coarseValue(i); });
+        forChunks(n, [&](Eigen::Index i) { p_[i] = z_[i] + beta * p_[i] - coarseValue(deflate, i); });
       }
     }
     report.iterations = iteration;
@@ -114,14 +113,13 @@ class ConjugateGradientSolver final : public PressureSolver {
 
   /// coarse_ := E^{-1} W^T z (the part of z that p must not have), or nothing without deflation.
   void projectCoarse(bool deflate) {
-    coarseActive_ = deflate;
     if (!deflate) return;
     deflation_.restrictProductToCoarse(z_, coarse_);
     deflation_.solveCoarse(coarse_);
   }
-  /// (Z coarse_)_i: the coarse value of row i's aggregate.
-  double coarseValue(Eigen::Index i) const {
-    if (!kDeflated || !coarseActive_) return 0.0;
+  /// (Z coarse_)_i: the coarse value of row i's aggregate, or 0 without deflation.
+  double coarseValue(bool deflate, Eigen::Index i) const {
+    if (!kDeflated || !deflate) return 0.0;
     const int c = deflation_.aggregateOf(static_cast<int>(i));
     return c >= 0 ? coarse_[c] : 0.0;
   }
@@ -157,7 +155,6 @@ class ConjugateGradientSolver final : public PressureSolver {
   int maxIterations_;
   Preconditioner preconditioner_;
   AggregateDeflation deflation_;
-  bool coarseActive_ = false;
   Eigen::VectorXd r_, z_, p_, q_, coarse_;
   std::vector<double> partial_;
 };

@@ -10,6 +10,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <stdexcept>
 
 #include "mpscave/sim/Errors.hpp"
 
@@ -562,10 +563,7 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
                                   : PressureSource::Divergence;
     s.densityEstimate =
         r.word("density") == "deformation" ? DensityEstimate::Deformation : DensityEstimate::NumberDensity;
-    const std::string solver = r.word("solver");
-    s.solver = solver == "cholmod" ? SolverKind::Cholmod
-               : solver == "iccg"  ? SolverKind::Iccg
-                                   : SolverKind::DeflatedCg;
+    s.solver = solverKindFromWord(r.word("solver"));
     s.tolerance = r.number("tolerance");
     s.maxIterations = r.integer("max_iterations");
     s.relaxation = r.number("relaxation");
@@ -833,6 +831,11 @@ const char* toString(SolverKind k) {
       break;
   }
   return "deflated-cg";
+}
+SolverKind solverKindFromWord(const std::string& word) {
+  for (SolverKind kind : {SolverKind::DeflatedCg, SolverKind::Iccg, SolverKind::Cholmod})
+    if (word == toString(kind)) return kind;
+  throw std::invalid_argument("unknown pressure solver \"" + word + "\"");
 }
 
 }  // namespace mpscave::sim

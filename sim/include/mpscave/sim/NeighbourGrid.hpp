@@ -50,6 +50,8 @@ class NeighbourGrid {
  private:
   std::int64_t cellOf(const Vec& x) const;
   void bin(const std::vector<Vec>& x);
+  /// order[k]: the particle at position k when the binned particles are sorted by cell (stable).
+  void orderByCell(std::vector<std::uint32_t>& order);
 
   Vec lower_, upper_;
   double cellSize_ = 0.0;

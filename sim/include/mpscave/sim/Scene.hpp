@@ -150,5 +150,7 @@ std::string sceneParameterTable();
 const char* toString(PressureSource);
 const char* toString(DensityEstimate);
 const char* toString(SolverKind);
+/// The solver a scene word names ("deflated-cg", "iccg", "cholmod"); std::invalid_argument for others.
+SolverKind solverKindFromWord(const std::string& word);
 
 }  // namespace mpscave::sim
