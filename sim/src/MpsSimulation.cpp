@@ -218,8 +218,10 @@ class MpsSimulation final : public Simulation {
     if (into < 0) v_[i] -= (1.0 + scene_.restitution) * into * n;
   }
   NeighbourRange neighbours(std::size_t i) const { return nb_.of(i); }
-  /// Collects the pairs of every fluid and wall particle at `positions` (within the larger radius).
-  void collectPairs(const std::vector<Vec>& positions);
+  /// Room for the pairs of this step's lists, and no pairs yet.
+  void preparePairs();
+  /// Collects the pairs of particle i at `positions` (within the larger radius), after preparePairs().
+  void collectPairsOf(std::size_t i, const std::vector<Vec>& positions);
   PairRange<Dim> pairs(std::size_t i) const { return {pairs_, nb_.offsets[i], pairCount_[i]}; }
   [[noreturn]] void fail(std::size_t i, const std::string& quantity, const std::string& detail) const {
     throw SimulationFailure(step_ + 1, time_, i == kNone ? SimulationFailure::kNoParticle : id_[i], quantity,
@@ -311,6 +313,7 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
   grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - margin, domainMax_ + margin,
                                                0.5 * (reMax_ + predictedSkin_ * l0_));
   solver_ = makePressureSolver(scene.solver, scene.tolerance, scene.maxIterations);
+  pairs_.oneWeight = reGrad_ == reLap_;
   inflowTravel_.assign(scene.inflows.size(), l0_);  // the first layer is due when an inflow starts
   generateParticles(solids);
   if (!solids.empty()) solidField_ = SolidField<Dim>(solids, scene.domain, 0.5 * l0_);
@@ -622,15 +625,16 @@ bool MpsSimulation<Dim>::listForViscosity(bool particlesChanged) {
 }
 
 template <int Dim>
-void MpsSimulation<Dim>::collectPairs(const std::vector<Vec>& positions) {
+void MpsSimulation<Dim>::preparePairs() {
   // Grown, never shrunk: resizing down and up again every step would value-initialise the tail each time.
   if (pairs_.size() < nb_.indices.size()) pairs_.resize(nb_.indices.size() + nb_.indices.size() / 4);
   pairCount_.assign(x_.size(), 0);
-  parallelFor(x_.size(), [&](std::size_t i) {
-    if (!(maskOf(type_[i]) & kPressureTypes)) return;
-    pairCount_[i] = static_cast<std::uint32_t>(
-        Ops::collectPairs(i, positions, neighbours(i), reGrad_, reLap_, pairs_, nb_.offsets[i]));
-  });
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::collectPairsOf(std::size_t i, const std::vector<Vec>& positions) {
+  pairCount_[i] = static_cast<std::uint32_t>(
+      Ops::collectPairs(i, positions, neighbours(i), reGrad_, reLap_, pairs_, nb_.offsets[i]));
 }
 
 template <int Dim>
@@ -700,7 +704,7 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
   const double relaxation = scene_.relaxation;
   const double beta = scene_.surfaceBeta, offsetLimit = scene_.surfaceCentroidOffset * l0_;
   const bool needDivergence = scene_.source != PressureSource::Density;
-  collectPairs(xStar_);
+  preparePairs();
   role_.resize(n);
   parallelFor(n, [&](std::size_t i) {
     role_[i] = Role::Excluded;
@@ -709,6 +713,8 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
       surface_[i] = 0;
       return;
     }
+    // Collected here, read at once while they are in cache (the pairs of i serve i alone).
+    collectPairsOf(i, xStar_);
     const PairRange<Dim> nb = pairs(i);
     if (nb.empty() && type_[i] == ParticleType::Wall) {  // far from water, no list: not in the system
       n_[i] = n0;
@@ -894,15 +900,16 @@ void MpsSimulation<Dim>::correct(double dt) {
     }
     const PairRange<Dim> nb = pairs(i);
     const double pMin = Ops::neighbourhoodMinimum(i, type_, p_, nb, kPressureTypes);
-    Vec grad = Ops::gradient(type_, p_, pMin, nb, k_.n0Gradient, kPressureTypes);
     // Corrective matrix (Khayyer & Gotoh 2011): exact for linear pressure fields in any particle
     // arrangement. It removes the spurious shear force of the minimum-pressure term that makes fluid
     // slide down along walls in still water, and gives surface particles their full support.
     if (corrected) {
-      const Mat c = Ops::correctionMatrix(type_, nb, k_.n0Gradient, kPressureTypes);
-      if (std::abs(c.determinant()) > kMinCorrectionDeterminant) grad = c.inverse() * grad;
+      const auto [grad, c] = Ops::gradientAndCorrection(type_, p_, pMin, nb, k_.n0Gradient, kPressureTypes);
+      dv_[i] =
+          -scale * (std::abs(c.determinant()) > kMinCorrectionDeterminant ? Vec(c.inverse() * grad) : grad);
+    } else {
+      dv_[i] = -scale * Ops::gradient(type_, p_, pMin, nb, k_.n0Gradient, kPressureTypes);
     }
-    dv_[i] = -scale * grad;
   });
   if (scene_.densityEstimate == DensityEstimate::Deformation) {
     // Carry the density through the correction: Rho[n+1] = Rho* / det(I + dt grad V'), V' = V[n+1] - V*.

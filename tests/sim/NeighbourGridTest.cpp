@@ -10,9 +10,10 @@
 using namespace mpscave::sim;
 
 /// `moved`: the particles are moved by up to this far (m) after the sort and listed where they are then,
-/// out of cell order (as after the collisions, or for lists at the previous positions).
+/// out of cell order (as after the collisions, or for lists at the previous positions). `cellFraction`: the
+/// cell edge over the radius (the simulation's 0.52 searches two cells each way).
 template <int Dim>
-void checkAgainstBruteForce(int count, double moved = 0.0) {
+void checkAgainstBruteForce(int count, double moved = 0.0, double cellFraction = 1.0) {
   using Vec = Eigen::Matrix<double, Dim, 1>;
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -22,7 +23,7 @@ void checkAgainstBruteForce(int count, double moved = 0.0) {
   std::vector<ParticleType> type(count, ParticleType::Fluid);
   for (int i = 0; i < count; i += 7) type[i] = ParticleType::Dummy;  // dummies get no list of their own
   const double radius = 0.11;
-  NeighbourGrid<Dim> grid(Vec::Zero(), Vec::Ones(), radius);
+  NeighbourGrid<Dim> grid(Vec::Zero(), Vec::Ones(), cellFraction * radius);
   std::vector<std::uint32_t> order;
   grid.computeOrder(x, order);
   std::vector<Vec> sorted;
@@ -60,6 +61,37 @@ TEST(NeighbourGrid, MatchesBruteForceForParticlesThatMovedSinceTheSort) {
   // their neighbours there, and the pressure matrix lost its symmetry).
   checkAgainstBruteForce<2>(600, 0.055);
   checkAgainstBruteForce<3>(900, 0.055);
+}
+
+TEST(NeighbourGrid, MatchesBruteForceWithCellsOfHalfTheRadius) {
+  checkAgainstBruteForce<2>(1500, 0.0, 0.52);
+  checkAgainstBruteForce<3>(3000, 0.0, 0.52);
+  checkAgainstBruteForce<3>(3000, 0.03, 0.52);
+  checkAgainstBruteForce<3>(3000, 0.0, 0.3);
+}
+
+TEST(NeighbourGrid, FindsLatticeNeighboursJustInsideTheRadius) {
+  // Pairs at a hair under the radius, along and across the cell rows, with the simulation's cells.
+  using Vec = Eigen::Vector3d;
+  const double l0 = 0.01, radius = 2.0 * l0 * (1.0 + 1e-9);
+  std::vector<Vec> x;
+  for (int k = 0; k < 12; ++k)
+    for (int j = 0; j < 12; ++j)
+      for (int i = 0; i < 12; ++i) x.emplace_back(0.003 + i * l0, 0.003 + j * l0, 0.003 + k * l0);
+  NeighbourGrid<3> grid(Vec::Zero(), Vec::Constant(0.13), 0.52 * radius);
+  std::vector<std::uint32_t> order;
+  grid.computeOrder(x, order);
+  std::vector<Vec> sorted;
+  for (auto o : order) sorted.push_back(x[o]);
+  std::vector<ParticleType> type(x.size(), ParticleType::Fluid);
+  NeighbourLists lists;
+  grid.buildLists(sorted, type, kAllTypes, radius, lists, 0, true);
+  for (std::size_t i = 0; i < sorted.size(); ++i) {
+    std::size_t expected = 0;
+    for (std::size_t j = 0; j < sorted.size(); ++j)
+      expected += j != i && (sorted[j] - sorted[i]).squaredNorm() < radius * radius;
+    EXPECT_EQ(lists.offsets[i + 1] - lists.offsets[i], expected) << "particle " << i;
+  }
 }
 
 TEST(NeighbourGrid, CellOrderKeepsNeighboursClose) {

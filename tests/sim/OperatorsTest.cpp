@@ -111,6 +111,28 @@ TEST(Operators, CorrectedGradientIsExactOnADisorderedNeighbourhood) {
   const Eigen::Vector2d corrected = c.inverse() * plain;
   EXPECT_GT((plain - slope).norm(), 1e-3 * slope.norm());
   EXPECT_NEAR((corrected - slope).norm(), 0.0, 1e-9 * slope.norm());
+  // The simulation's one-pass form gives the same bits.
+  const auto fused = Ops::gradientAndCorrection(lattice.type, p, p[i], nb, k.n0Gradient, kAllTypes);
+  EXPECT_EQ(fused.gradient, plain);
+  EXPECT_EQ(fused.correction, c);
+}
+
+TEST(Operators, OneWeightColumnServesBothRadiiWhenTheyAreEqual) {
+  using Ops = Operators<3>;
+  const double l0 = 0.01;
+  test::Lattice<3> lattice(7, l0, 2.1 * l0);
+  const std::size_t i = lattice.centre();
+  const auto two = pairsOf(lattice, i, 2.1 * l0, 2.1 * l0);
+  PairStore<3> one;
+  one.oneWeight = true;
+  one.resize(two.size());
+  ASSERT_EQ(Ops::collectPairs(i, lattice.x, lattice.lists.of(i), 2.1 * l0, 2.1 * l0, one, 0), two.size());
+  EXPECT_TRUE(one.wLaplacian.empty());
+  const auto a = rangeOf(two), b = rangeOf(one);
+  for (std::size_t q = 0; q < two.size(); ++q) {
+    EXPECT_EQ(a.wLaplacian[q], b.wLaplacian[q]);
+    EXPECT_EQ(a.wOverR2[q], two.wGradient[q] / two.r[q].squaredNorm());
+  }
 }
 
 TEST(Operators, MinimumPressureGradientIsRepulsive) {

@@ -73,22 +73,26 @@ struct PairRef {
   const Eigen::Matrix<double, Dim, 1>& r;  ///< x_j - x_i, m
   double wGradient;                        ///< w(|r|) with re_gradient (0 beyond it)
   double wLaplacian;                       ///< w(|r|) with re_laplacian (0 beyond it)
+  double wOverR2;                          ///< wGradient / |r|^2, 1/m^2: the gradient operators' factor
   std::uint32_t j;
 };
 
 /// The pairs of a range of particles, collected once per step and position set and then read by every
 /// operator, stored column by column: a pass that needs only j and the Laplacian weight (the matrix
-/// assembly) reads 12 bytes a pair, not the 48 of a whole record.
+/// assembly) reads 12 bytes a pair, not the 56 of a whole record. With one radius for both weights
+/// (`oneWeight`, every 3D scene) the Laplacian's weight is the gradient's column, not a copy.
 template <int Dim>
 struct PairStore {
   std::vector<Eigen::Matrix<double, Dim, 1>> r;
-  std::vector<double> wGradient, wLaplacian;
+  std::vector<double> wGradient, wLaplacian, wOverR2;
   std::vector<std::uint32_t> j;
+  bool oneWeight = false;  ///< set before collecting: reGradient == reLaplacian, wLaplacian unused
   std::size_t size() const { return j.size(); }
   void resize(std::size_t n) {
     r.resize(n);
     wGradient.resize(n);
-    wLaplacian.resize(n);
+    wLaplacian.resize(oneWeight ? 0 : n);
+    wOverR2.resize(n);
     j.resize(n);
   }
 };
@@ -99,20 +103,22 @@ struct PairRange {
   const Eigen::Matrix<double, Dim, 1>* r;
   const double* wGradient;
   const double* wLaplacian;
+  const double* wOverR2;
   const std::uint32_t* j;
   std::size_t count;
 
   PairRange(const PairStore<Dim>& store, std::size_t first, std::size_t n)
       : r(store.r.data() + first),
         wGradient(store.wGradient.data() + first),
-        wLaplacian(store.wLaplacian.data() + first),
+        wLaplacian((store.oneWeight ? store.wGradient : store.wLaplacian).data() + first),
+        wOverR2(store.wOverR2.data() + first),
         j(store.j.data() + first),
         count(n) {}
   struct Iterator {
     const PairRange* range;
     std::size_t k;
     PairRef<Dim> operator*() const {
-      return {range->r[k], range->wGradient[k], range->wLaplacian[k], range->j[k]};
+      return {range->r[k], range->wGradient[k], range->wLaplacian[k], range->wOverR2[k], range->j[k]};
     }
     Iterator& operator++() {
       ++k;
@@ -133,12 +139,12 @@ struct Operators {
   using Pairs = PairRange<Dim>;
 
   /// Writes the pairs of i among `candidates` that lie within max(reGradient, reLaplacian) to `out` from
-  /// index `at` on (in candidate order; `out` has room for all candidates); returns how many. Radii in m.
+  /// index `at` on (in candidate order; `out` has room for all candidates); returns how many. Radii in m;
+  /// out.oneWeight requires reGradient == reLaplacian.
   static std::size_t collectPairs(std::size_t i, const std::vector<Vec>& x, NeighbourRange candidates,
                                   double reGradient, double reLaplacian, PairStore<Dim>& out,
                                   std::size_t at) {
     const double reach2 = std::pow(std::max(reGradient, reLaplacian), 2);
-    const bool sameRadius = reGradient == reLaplacian;  // 3D scenes: one division a pair, not two
     std::size_t k = at;
     for (std::uint32_t j : candidates) {
       const Vec r = x[j] - x[i];
@@ -148,7 +154,8 @@ struct Operators {
       const double wGradient = weight(d, reGradient);
       out.r[k] = r;
       out.wGradient[k] = wGradient;
-      out.wLaplacian[k] = sameRadius ? wGradient : weight(d, reLaplacian);
+      out.wOverR2[k] = wGradient / r2;
+      if (!out.oneWeight) out.wLaplacian[k] = weight(d, reLaplacian);
       out.j[k++] = j;
     }
     return k - at;
@@ -168,8 +175,7 @@ struct Operators {
                       Pairs pairs, double n0, TypeMask mask) {
     Vec g = Vec::Zero();
     for (const auto& q : pairs)
-      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0)
-        g += (phi[q.j] - phiRef) * (q.wGradient / q.r.squaredNorm()) * q.r;
+      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) g += (phi[q.j] - phiRef) * q.wOverR2 * q.r;
     return g * (Dim / n0);
   }
 
@@ -187,9 +193,26 @@ struct Operators {
   static Mat correctionMatrix(const std::vector<ParticleType>& type, Pairs pairs, double n0, TypeMask mask) {
     Mat m = Mat::Zero();
     for (const auto& q : pairs)
-      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0)
-        m += (q.wGradient / q.r.squaredNorm()) * q.r * q.r.transpose();
+      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) m += q.wOverR2 * q.r * q.r.transpose();
     return m * (Dim / n0);
+  }
+
+  /// gradient() and correctionMatrix() of the same pairs in one pass (the same sums, the same bits).
+  struct GradientAndCorrection {
+    Vec gradient;
+    Mat correction;
+  };
+  static GradientAndCorrection gradientAndCorrection(const std::vector<ParticleType>& type,
+                                                     const std::vector<double>& phi, double phiRef,
+                                                     Pairs pairs, double n0, TypeMask mask) {
+    Vec g = Vec::Zero();
+    Mat m = Mat::Zero();
+    for (const auto& q : pairs)
+      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) {
+        g += (phi[q.j] - phiRef) * q.wOverR2 * q.r;
+        m += q.wOverR2 * q.r * q.r.transpose();
+      }
+    return {g * (Dim / n0), m * (Dim / n0)};
   }
 
   /// Velocity gradient tensor G_ab = d v_a / d x_b, MPS estimate (its trace is the MPS divergence).
@@ -198,7 +221,7 @@ struct Operators {
     Mat g = Mat::Zero();
     for (const auto& q : pairs)
       if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0)
-        g += (v[q.j] - v[i]) * ((q.wGradient / q.r.squaredNorm()) * q.r.transpose());
+        g += (v[q.j] - v[i]) * (q.wOverR2 * q.r.transpose());
     return g * (Dim / n0);
   }
 
@@ -208,8 +231,7 @@ struct Operators {
                            Pairs pairs, double n0, TypeMask mask) {
     double d = 0.0;
     for (const auto& q : pairs)
-      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0)
-        d += (v[q.j] - v[i]).dot(q.r) * (q.wGradient / q.r.squaredNorm());
+      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) d += (v[q.j] - v[i]).dot(q.r) * q.wOverR2;
     return d * (Dim / n0);
   }
 
