@@ -223,6 +223,9 @@ class MpsSimulation final : public Simulation {
   /// Collects the pairs of particle i at `positions` (within the larger radius), after preparePairs().
   void collectPairsOf(std::size_t i, const std::vector<Vec>& positions);
   PairRange<Dim> pairs(std::size_t i) const { return {pairs_, nb_.offsets[i], pairCount_[i]}; }
+  LaplacianPairRange<Dim> laplacianPairs(std::size_t i) const {
+    return {pairs_, nb_.offsets[i], laplacianPairCount_[i]};
+  }
   [[noreturn]] void fail(std::size_t i, const std::string& quantity, const std::string& detail) const {
     throw SimulationFailure(step_ + 1, time_, i == kNone ? SimulationFailure::kNoParticle : id_[i], quantity,
                             detail);
@@ -266,8 +269,8 @@ class MpsSimulation final : public Simulation {
   // Work arrays of one step.
   std::vector<Vec> xStar_, vStar_, dv_;
   std::vector<double> source_, rhoStar_;
-  PairStore<Dim> pairs_;  // pairs of i at nb_.offsets[i] .. + pairCount_[i]
-  std::vector<std::uint32_t> pairCount_;
+  PairStore<Dim> pairs_;  // pairs of i at nb_.offsets[i] .. + pairCount_[i] (laplacianPairCount_[i])
+  std::vector<std::uint32_t> pairCount_, laplacianPairCount_;
   enum class Role : std::uint8_t { Unknown, Dirichlet, Excluded };
   std::vector<Role> role_;  // in this step's pressure system
   std::vector<int> row_;    // unknown index, or -1
@@ -629,12 +632,15 @@ void MpsSimulation<Dim>::preparePairs() {
   // Grown, never shrunk: resizing down and up again every step would value-initialise the tail each time.
   if (pairs_.size() < nb_.indices.size()) pairs_.resize(nb_.indices.size() + nb_.indices.size() / 4);
   pairCount_.assign(x_.size(), 0);
+  laplacianPairCount_.assign(x_.size(), 0);
 }
 
 template <int Dim>
 void MpsSimulation<Dim>::collectPairsOf(std::size_t i, const std::vector<Vec>& positions) {
-  pairCount_[i] = static_cast<std::uint32_t>(
-      Ops::collectPairs(i, positions, neighbours(i), reGrad_, reLap_, pairs_, nb_.offsets[i]));
+  const PairCounts counts =
+      Ops::collectPairs(i, positions, neighbours(i), reGrad_, reLap_, pairs_, nb_.offsets[i]);
+  pairCount_[i] = static_cast<std::uint32_t>(counts.gradient);
+  laplacianPairCount_[i] = static_cast<std::uint32_t>(counts.laplacian);
 }
 
 template <int Dim>
@@ -716,7 +722,9 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
     // Collected here, read at once while they are in cache (the pairs of i serve i alone).
     collectPairsOf(i, xStar_);
     const PairRange<Dim> nb = pairs(i);
-    if (nb.empty() && type_[i] == ParticleType::Wall) {  // far from water, no list: not in the system
+    const LaplacianPairRange<Dim> wide = laplacianPairs(i);
+    if (nb.empty() && wide.empty() &&
+        type_[i] == ParticleType::Wall) {  // far from water, no list: not in the system
       n_[i] = n0;
       surface_[i] = 0;
       return;
@@ -730,8 +738,7 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
     // above the water line). Wall particles with no fluid within the Laplacian radius take no part, like
     // dummies: they touch no fluid operator.
     bool wet = type_[i] == ParticleType::Fluid;
-    for (auto q = nb.begin(); !wet && q != nb.end(); ++q)
-      wet = type_[(*q).j] == ParticleType::Fluid && (*q).wLaplacian > 0.0;
+    for (auto q = wide.begin(); !wet && q != wide.end(); ++q) wet = type_[(*q).j] == ParticleType::Fluid;
     role_[i] = surface_[i] ? Role::Dirichlet : wet ? Role::Unknown : Role::Excluded;
     double divergence = 0.0, rhoStar = rho0 * n_[i] / n0;
     if (scene_.densityEstimate == DensityEstimate::Deformation) {
@@ -816,7 +823,7 @@ void MpsSimulation<Dim>::assemble(double dt) {
   parallelFor(rows, [&](std::size_t r) {
     const std::size_t i = rowParticle_[r];
     int count = 1;
-    for (const auto& q : pairs(i)) count += row_[q.j] >= 0 && q.wLaplacian > 0.0;
+    for (const auto& q : laplacianPairs(i)) count += row_[q.j] >= 0;
     outer[r + 1] = count;
   });
   for (std::size_t r = 0; r < rows; ++r) outer[r + 1] += outer[r];
@@ -839,10 +846,10 @@ void MpsSimulation<Dim>::assemble(double dt) {
     double diagonal = diagonalShift;
     bool dirichlet = false;
     // Pairs come in increasing index order (cell order), so columns stay sorted.
-    for (const auto& pair : pairs(i)) {
+    for (const auto& pair : laplacianPairs(i)) {
       const std::uint32_t j = pair.j;
-      const double w = pair.wLaplacian;
-      if (role_[j] == Role::Excluded || w <= 0.0) continue;
+      const double w = pair.w;
+      if (role_[j] == Role::Excluded) continue;
       diagonal += c * w;
       if (row_[j] < 0) {  // Dirichlet neighbour: P = 0
         dirichlet = true;

@@ -14,16 +14,29 @@ using namespace mpscave::sim;
 namespace {
 
 template <int Dim>
-PairStore<Dim> pairsOf(const test::Lattice<Dim>& lattice, std::size_t i, double re, double reLap) {
-  PairStore<Dim> out;
-  out.resize(static_cast<std::size_t>(lattice.lists.of(i).last - lattice.lists.of(i).first));
-  out.resize(Operators<Dim>::collectPairs(i, lattice.x, lattice.lists.of(i), re, reLap, out, 0));
-  return out;
+struct Collected {
+  PairStore<Dim> store;
+  PairCounts counts;
+};
+
+template <int Dim>
+Collected<Dim> pairsOf(const test::Lattice<Dim>& lattice, std::size_t i, double re, double reLap,
+                       bool oneWeight = false) {
+  Collected<Dim> c;
+  c.store.oneWeight = oneWeight;
+  c.store.resize(static_cast<std::size_t>(lattice.lists.of(i).last - lattice.lists.of(i).first));
+  c.counts = Operators<Dim>::collectPairs(i, lattice.x, lattice.lists.of(i), re, reLap, c.store, 0);
+  return c;
 }
 
 template <int Dim>
-PairRange<Dim> rangeOf(const PairStore<Dim>& v) {
-  return {v, 0, v.size()};
+PairRange<Dim> rangeOf(const Collected<Dim>& c) {
+  return {c.store, 0, c.counts.gradient};
+}
+
+template <int Dim>
+LaplacianPairRange<Dim> laplacianRangeOf(const Collected<Dim>& c) {
+  return {c.store, 0, c.counts.laplacian};
 }
 
 template <int Dim>
@@ -50,19 +63,20 @@ void checkOperators(double re, double reLap) {
   const std::size_t i = lattice.centre();
   const auto stored = pairsOf(lattice, i, re * l0, reLap * l0);
   const auto nb = rangeOf(stored);
+  const auto wide = laplacianRangeOf(stored);
   EXPECT_NEAR(Ops::numberDensity(lattice.type, nb), k.n0Gradient, 1e-9);
   const Vec g = Ops::gradient(lattice.type, linear, linear[i], nb, k.n0Gradient, kAllTypes);
   EXPECT_NEAR((g - slope).norm(), 0.0, 1e-9) << g.transpose();
   // Lap |x|^2 = 2 Dim; the linear part contributes nothing on a symmetric lattice.
   const double lap =
-      Ops::template laplacian<double>(i, lattice.type, quadratic, nb, k.n0Laplacian, k.lambda, kAllTypes);
+      Ops::template laplacian<double>(i, lattice.type, quadratic, wide, k.n0Laplacian, k.lambda, kAllTypes);
   EXPECT_NEAR(lap, 2.0 * Dim, 1e-9);
   // Straight from the candidate lists (viscosity's path): the same sum, bit for bit.
   EXPECT_EQ(Ops::template laplacian<double>(i, lattice.type, lattice.x, quadratic, lattice.lists.of(i),
                                             reLap * l0, k.n0Laplacian, k.lambda, kAllTypes),
             lap);
   const Vec viscous =
-      Ops::template laplacian<Vec>(i, lattice.type, velocity, nb, k.n0Laplacian, k.lambda, kAllTypes);
+      Ops::template laplacian<Vec>(i, lattice.type, velocity, wide, k.n0Laplacian, k.lambda, kAllTypes);
   EXPECT_EQ(Ops::template laplacian<Vec>(i, lattice.type, lattice.x, velocity, lattice.lists.of(i),
                                          reLap * l0, k.n0Laplacian, k.lambda, kAllTypes),
             viscous);
@@ -117,21 +131,42 @@ TEST(Operators, CorrectedGradientIsExactOnADisorderedNeighbourhood) {
   EXPECT_EQ(fused.correction, c);
 }
 
-TEST(Operators, OneWeightColumnServesBothRadiiWhenTheyAreEqual) {
-  using Ops = Operators<3>;
+TEST(Operators, PairListsHoldEachRadiusInCandidateOrder) {
+  // 2D radii 2.1 and 3.1 l0: the gradient list is the pairs within 2.1 l0, the Laplacian list those
+  // within 3.1 l0, each in index order; with one radius the Laplacian list is the gradient list.
   const double l0 = 0.01;
-  test::Lattice<3> lattice(7, l0, 2.1 * l0);
+  test::Lattice<2> lattice(11, l0, 3.1 * l0);
   const std::size_t i = lattice.centre();
-  const auto two = pairsOf(lattice, i, 2.1 * l0, 2.1 * l0);
-  PairStore<3> one;
-  one.oneWeight = true;
-  one.resize(two.size());
-  ASSERT_EQ(Ops::collectPairs(i, lattice.x, lattice.lists.of(i), 2.1 * l0, 2.1 * l0, one, 0), two.size());
-  EXPECT_TRUE(one.wLaplacian.empty());
-  const auto a = rangeOf(two), b = rangeOf(one);
-  for (std::size_t q = 0; q < two.size(); ++q) {
-    EXPECT_EQ(a.wLaplacian[q], b.wLaplacian[q]);
-    EXPECT_EQ(a.wOverR2[q], two.wGradient[q] / two.r[q].squaredNorm());
+  const auto two = pairsOf(lattice, i, 2.1 * l0, 3.1 * l0);
+  std::vector<std::uint32_t> near, wide;
+  for (std::uint32_t j : lattice.lists.of(i)) {
+    const double d = (lattice.x[j] - lattice.x[i]).norm();
+    if (d < 2.1 * l0) near.push_back(j);
+    if (d < 3.1 * l0) wide.push_back(j);
+  }
+  ASSERT_EQ(two.counts.gradient, near.size());
+  ASSERT_EQ(two.counts.laplacian, wide.size());
+  EXPECT_LT(near.size(), wide.size());
+  const auto g = rangeOf(two);
+  const auto l = laplacianRangeOf(two);
+  for (std::size_t q = 0; q < near.size(); ++q) {
+    EXPECT_EQ(g.j[q], near[q]);
+    EXPECT_EQ(g.wGradient[q], weight(g.r[q].norm(), 2.1 * l0));
+    EXPECT_EQ(g.wOverR2[q], g.wGradient[q] / g.r[q].squaredNorm());
+  }
+  for (std::size_t q = 0; q < wide.size(); ++q) {
+    EXPECT_EQ(l.j[q], wide[q]);
+    EXPECT_EQ(l.w[q], weight((lattice.x[wide[q]] - lattice.x[i]).norm(), 3.1 * l0));
+  }
+
+  const auto separate = pairsOf(lattice, i, 2.1 * l0, 2.1 * l0);
+  const auto one = pairsOf(lattice, i, 2.1 * l0, 2.1 * l0, true);
+  EXPECT_TRUE(one.store.wLaplacian.empty());
+  ASSERT_EQ(one.counts.laplacian, separate.counts.laplacian);
+  const auto a = laplacianRangeOf(separate), b = laplacianRangeOf(one);
+  for (std::size_t q = 0; q < a.count; ++q) {
+    EXPECT_EQ(a.w[q], b.w[q]);
+    EXPECT_EQ(a.j[q], b.j[q]);
   }
 }
 

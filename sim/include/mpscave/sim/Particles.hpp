@@ -67,68 +67,98 @@ struct NeighbourRange {
   const std::uint32_t* end() const { return last; }
 };
 
-/// One neighbour j of a particle i within the larger radius, as the operators read it.
+/// One neighbour j of a particle i within the gradient radius, as the gradient-radius operators read it.
 template <int Dim>
 struct PairRef {
   const Eigen::Matrix<double, Dim, 1>& r;  ///< x_j - x_i, m
-  double wGradient;                        ///< w(|r|) with re_gradient (0 beyond it)
-  double wLaplacian;                       ///< w(|r|) with re_laplacian (0 beyond it)
+  double wGradient;                        ///< w(|r|) with re_gradient
   double wOverR2;                          ///< wGradient / |r|^2, 1/m^2: the gradient operators' factor
   std::uint32_t j;
 };
 
+/// One neighbour j of a particle i within the Laplacian radius.
+struct LaplacianPairRef {
+  double w;  ///< w(|r|) with re_laplacian
+  std::uint32_t j;
+};
+
 /// The pairs of a range of particles, collected once per step and position set and then read by every
-/// operator, stored column by column: a pass that needs only j and the Laplacian weight (the matrix
-/// assembly) reads 12 bytes a pair, not the 56 of a whole record. With one radius for both weights
-/// (`oneWeight`, every 3D scene) the Laplacian's weight is the gradient's column, not a copy.
+/// operator, stored column by column, two lists a particle, each in candidate (index) order: the pairs
+/// within the gradient radius (r, w, w/r^2, j: number density, gradients, divergence, surface test) and
+/// those within the Laplacian radius (w, j: the matrix, 12 bytes a pair). In 2D (radii 2.1 and 3.1 l0)
+/// the gradient operators so read 13 pairs a particle, not 30. With one radius for both (`oneWeight`,
+/// every 3D scene) the Laplacian list is the gradient list's columns, not a copy.
 template <int Dim>
 struct PairStore {
   std::vector<Eigen::Matrix<double, Dim, 1>> r;
-  std::vector<double> wGradient, wLaplacian, wOverR2;
+  std::vector<double> wGradient, wOverR2;
   std::vector<std::uint32_t> j;
-  bool oneWeight = false;  ///< set before collecting: reGradient == reLaplacian, wLaplacian unused
+  std::vector<double> wLaplacian;         // empty with oneWeight
+  std::vector<std::uint32_t> jLaplacian;  // empty with oneWeight
+  bool oneWeight = false;                 ///< set before collecting: reGradient == reLaplacian
   std::size_t size() const { return j.size(); }
   void resize(std::size_t n) {
     r.resize(n);
     wGradient.resize(n);
-    wLaplacian.resize(oneWeight ? 0 : n);
     wOverR2.resize(n);
     j.resize(n);
+    wLaplacian.resize(oneWeight ? 0 : n);
+    jLaplacian.resize(oneWeight ? 0 : n);
   }
 };
 
-/// Pairs first .. first + count of a PairStore; iterates as PairRef.
-template <int Dim>
-struct PairRange {
-  const Eigen::Matrix<double, Dim, 1>* r;
-  const double* wGradient;
-  const double* wLaplacian;
-  const double* wOverR2;
-  const std::uint32_t* j;
+/// Pairs in [begin, begin + count) of columns, iterated as Ref (the two ranges below).
+template <class Derived, class Ref>
+struct ColumnRange {
   std::size_t count;
-
-  PairRange(const PairStore<Dim>& store, std::size_t first, std::size_t n)
-      : r(store.r.data() + first),
-        wGradient(store.wGradient.data() + first),
-        wLaplacian((store.oneWeight ? store.wGradient : store.wLaplacian).data() + first),
-        wOverR2(store.wOverR2.data() + first),
-        j(store.j.data() + first),
-        count(n) {}
   struct Iterator {
-    const PairRange* range;
+    const Derived* range;
     std::size_t k;
-    PairRef<Dim> operator*() const {
-      return {range->r[k], range->wGradient[k], range->wLaplacian[k], range->wOverR2[k], range->j[k]};
-    }
+    Ref operator*() const { return range->at(k); }
     Iterator& operator++() {
       ++k;
       return *this;
     }
     bool operator!=(const Iterator& o) const { return k != o.k; }
   };
-  Iterator begin() const { return {this, 0}; }
-  Iterator end() const { return {this, count}; }
+  Iterator begin() const { return {static_cast<const Derived*>(this), 0}; }
+  Iterator end() const { return {static_cast<const Derived*>(this), count}; }
   bool empty() const { return count == 0; }
+};
+
+/// Gradient-radius pairs first .. first + count of a PairStore.
+template <int Dim>
+struct PairRange : ColumnRange<PairRange<Dim>, PairRef<Dim>> {
+  const Eigen::Matrix<double, Dim, 1>* r;
+  const double* wGradient;
+  const double* wOverR2;
+  const std::uint32_t* j;
+
+  PairRange(const PairStore<Dim>& store, std::size_t first, std::size_t n)
+      : ColumnRange<PairRange<Dim>, PairRef<Dim>>{n},
+        r(store.r.data() + first),
+        wGradient(store.wGradient.data() + first),
+        wOverR2(store.wOverR2.data() + first),
+        j(store.j.data() + first) {}
+  PairRef<Dim> at(std::size_t k) const { return {r[k], wGradient[k], wOverR2[k], j[k]}; }
+};
+
+/// Laplacian-radius pairs first .. first + count of a PairStore.
+template <int Dim>
+struct LaplacianPairRange : ColumnRange<LaplacianPairRange<Dim>, LaplacianPairRef> {
+  const double* w;
+  const std::uint32_t* j;
+
+  LaplacianPairRange(const PairStore<Dim>& store, std::size_t first, std::size_t n)
+      : ColumnRange<LaplacianPairRange<Dim>, LaplacianPairRef>{n},
+        w((store.oneWeight ? store.wGradient : store.wLaplacian).data() + first),
+        j((store.oneWeight ? store.j : store.jLaplacian).data() + first) {}
+  LaplacianPairRef at(std::size_t k) const { return {w[k], j[k]}; }
+};
+
+/// How many pairs of each radius collectPairs() wrote.
+struct PairCounts {
+  std::size_t gradient = 0, laplacian = 0;
 };
 
 /// The MPS operators at particle i over its pairs of the types in `mask` (docs/method.md section 3).
@@ -138,27 +168,34 @@ struct Operators {
   using Mat = Eigen::Matrix<double, Dim, Dim>;
   using Pairs = PairRange<Dim>;
 
-  /// Writes the pairs of i among `candidates` that lie within max(reGradient, reLaplacian) to `out` from
-  /// index `at` on (in candidate order; `out` has room for all candidates); returns how many. Radii in m;
-  /// out.oneWeight requires reGradient == reLaplacian.
-  static std::size_t collectPairs(std::size_t i, const std::vector<Vec>& x, NeighbourRange candidates,
-                                  double reGradient, double reLaplacian, PairStore<Dim>& out,
-                                  std::size_t at) {
+  /// Writes the pairs of i among `candidates` within each radius to `out`'s two lists from index `at` on
+  /// (in candidate order; `out` has room for all candidates); returns how many. Radii in m;
+  /// out.oneWeight requires reGradient == reLaplacian (one list).
+  static PairCounts collectPairs(std::size_t i, const std::vector<Vec>& x, NeighbourRange candidates,
+                                 double reGradient, double reLaplacian, PairStore<Dim>& out, std::size_t at) {
     const double reach2 = std::pow(std::max(reGradient, reLaplacian), 2);
-    std::size_t k = at;
+    const double gradient2 = reGradient * reGradient, laplacian2 = reLaplacian * reLaplacian;
+    std::size_t k = at, m = at;
     for (std::uint32_t j : candidates) {
       const Vec r = x[j] - x[i];
       const double r2 = r.squaredNorm();
       if (r2 >= reach2 || r2 == 0.0) continue;
+      // Only pairs of positive weight (a pair whose distance rounds to the radius has none).
       const double d = std::sqrt(r2);
-      const double wGradient = weight(d, reGradient);
-      out.r[k] = r;
-      out.wGradient[k] = wGradient;
-      out.wOverR2[k] = wGradient / r2;
-      if (!out.oneWeight) out.wLaplacian[k] = weight(d, reLaplacian);
-      out.j[k++] = j;
+      const double wGradient = r2 < gradient2 ? weight(d, reGradient) : 0.0;
+      if (wGradient > 0.0) {
+        out.r[k] = r;
+        out.wGradient[k] = wGradient;
+        out.wOverR2[k] = wGradient / r2;
+        out.j[k++] = j;
+      }
+      const double wLaplacian = !out.oneWeight && r2 < laplacian2 ? weight(d, reLaplacian) : 0.0;
+      if (wLaplacian > 0.0) {
+        out.wLaplacian[m] = wLaplacian;
+        out.jLaplacian[m++] = j;
+      }
     }
-    return k - at;
+    return {k - at, out.oneWeight ? k - at : m - at};
   }
 
   /// n_i = sum_j w(|r_ij|), gradient radius.
@@ -238,10 +275,10 @@ struct Operators {
   /// <Lap phi>_i = (2d / (lambda n0)) sum_j (phi_j - phi_i) w, Laplacian radius, for scalar or vector phi.
   template <class T>
   static T laplacian(std::size_t i, const std::vector<ParticleType>& type, const std::vector<T>& phi,
-                     Pairs pairs, double n0, double lambda, TypeMask mask) {
+                     LaplacianPairRange<Dim> pairs, double n0, double lambda, TypeMask mask) {
     T sum = phi[i] - phi[i];
     for (const auto& q : pairs)
-      if ((maskOf(type[q.j]) & mask) && q.wLaplacian > 0.0) sum += (phi[q.j] - phi[i]) * q.wLaplacian;
+      if (maskOf(type[q.j]) & mask) sum += (phi[q.j] - phi[i]) * q.w;
     return sum * (2.0 * Dim / (lambda * n0));
   }
 
