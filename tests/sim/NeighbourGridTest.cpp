@@ -9,6 +9,17 @@
 
 using namespace mpscave::sim;
 
+/// The positions permuted into the grid's cell order (as the simulation keeps its particles).
+template <int Dim>
+std::vector<Eigen::Matrix<double, Dim, 1>> inCellOrder(NeighbourGrid<Dim>& grid,
+                                                       const std::vector<Eigen::Matrix<double, Dim, 1>>& x) {
+  std::vector<std::uint32_t> order;
+  grid.computeOrder(x, order);
+  std::vector<Eigen::Matrix<double, Dim, 1>> sorted;
+  for (auto o : order) sorted.push_back(x[o]);
+  return sorted;
+}
+
 /// `moved`: the particles are moved by up to this far (m) after the sort and listed where they are then,
 /// out of cell order (as after the collisions, or for lists at the previous positions). `cellFraction`: the
 /// cell edge over the radius (the simulation's 0.52 searches two cells each way).
@@ -79,10 +90,7 @@ TEST(NeighbourGrid, FindsLatticeNeighboursJustInsideTheRadius) {
     for (int j = 0; j < 12; ++j)
       for (int i = 0; i < 12; ++i) x.emplace_back(0.003 + i * l0, 0.003 + j * l0, 0.003 + k * l0);
   NeighbourGrid<3> grid(Vec::Zero(), Vec::Constant(0.13), 0.52 * radius);
-  std::vector<std::uint32_t> order;
-  grid.computeOrder(x, order);
-  std::vector<Vec> sorted;
-  for (auto o : order) sorted.push_back(x[o]);
+  const std::vector<Vec> sorted = inCellOrder(grid, x);
   std::vector<ParticleType> type(x.size(), ParticleType::Fluid);
   NeighbourLists lists;
   grid.buildLists(sorted, type, kAllTypes, radius, lists, 0, true);
@@ -101,10 +109,7 @@ TEST(NeighbourGrid, CellOrderKeepsNeighboursClose) {
   for (int j = 0; j < 60; ++j)
     for (int i = 0; i < 60; ++i) x.emplace_back((59 - i) * 0.01, (59 - j) * 0.01);  // reversed input order
   NeighbourGrid<2> grid(Vec::Zero(), Vec::Constant(0.6), 0.031);
-  std::vector<std::uint32_t> order;
-  grid.computeOrder(x, order);
-  std::vector<Vec> sorted;
-  for (auto o : order) sorted.push_back(x[o]);
+  const std::vector<Vec> sorted = inCellOrder(grid, x);
   std::vector<ParticleType> type(x.size(), ParticleType::Fluid);
   NeighbourLists lists;
   grid.buildLists(sorted, type, kAllTypes, 0.031, lists);
