@@ -220,7 +220,7 @@ class MpsSimulation final : public Simulation {
   NeighbourRange neighbours(std::size_t i) const { return nb_.of(i); }
   /// Room for the pairs of this step's lists, and no pairs yet.
   void preparePairs();
-  /// Collects the pairs of particle i at `positions` (within the larger radius), after preparePairs().
+  /// Collects the pairs of particle i at `positions` (both lists), after preparePairs().
   void collectPairsOf(std::size_t i, const std::vector<Vec>& positions);
   PairRange<Dim> pairs(std::size_t i) const { return {pairs_, nb_.offsets[i], pairCount_[i]}; }
   LaplacianPairRange<Dim> laplacianPairs(std::size_t i) const {
@@ -723,8 +723,8 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
     collectPairsOf(i, xStar_);
     const PairRange<Dim> nb = pairs(i);
     const LaplacianPairRange<Dim> wide = laplacianPairs(i);
-    if (nb.empty() && wide.empty() &&
-        type_[i] == ParticleType::Wall) {  // far from water, no list: not in the system
+    // A wall far from water has no list: it is not in the system.
+    if (nb.empty() && wide.empty() && type_[i] == ParticleType::Wall) {
       n_[i] = n0;
       surface_[i] = 0;
       return;
