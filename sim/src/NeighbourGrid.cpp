@@ -9,6 +9,10 @@
 
 namespace mpscave::sim {
 
+namespace {
+constexpr std::int64_t kDilationWidth = 256;  // neighbouring lines swept together by one task
+}  // namespace
+
 template <int Dim>
 NeighbourGrid<Dim>::NeighbourGrid(const Vec& lower, const Vec& upper, double cellSize)
     : lower_(lower), upper_(upper) {
@@ -97,26 +101,36 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
       if (type[i] == ParticleType::Fluid) cellHasFluid_[static_cast<std::size_t>(cellOfParticle_[i])] = 1;
     const std::int64_t grow = 2 * static_cast<std::int64_t>(std::ceil(radius / cellSize_));
     dilated_.resize(cellHasFluid_.size());
+    const auto cells = static_cast<std::int64_t>(cellHasFluid_.size());
     std::int64_t stride = 1;
     for (int a = 0; a < Dim; ++a) {
+      // The lines along axis a run through start + k * stride (k < n), start = outer * stride * n +
+      // inner: distance to the last fluid cell seen, forward then backward. Lines next to each other
+      // (consecutive inner) are swept together, cell row by cell row, so memory is read in order on every
+      // axis, not a cell every `stride` (the sweep along the last axis was a fifth of the lists' time).
       const std::int64_t n = dims_[a];
-      const auto cells = static_cast<std::int64_t>(cellHasFluid_.size());
-      // Each line along axis a (start = outer * stride * n + inner): distance to the last fluid cell
-      // seen, forward then backward. Lines are independent.
-      tbb::parallel_for(std::int64_t(0), cells / (stride * n), [&](std::int64_t outer) {
-        for (std::int64_t inner = 0; inner < stride; ++inner) {
-          const std::int64_t start = outer * stride * n + inner;
-          std::int64_t since = grow + 1;
-          for (std::int64_t k = 0; k < n; ++k) {
-            const auto c = static_cast<std::size_t>(start + k * stride);
-            since = cellHasFluid_[c] ? 0 : since + 1;
-            dilated_[c] = since <= grow;
+      const std::int64_t width = std::min<std::int64_t>(stride, kDilationWidth);
+      const std::int64_t groups = (stride + width - 1) / width;
+      tbb::parallel_for(std::int64_t(0), cells / (stride * n) * groups, [&](std::int64_t task) {
+        const std::int64_t first = (task % groups) * width;
+        const std::int64_t lines = std::min(width, stride - first);
+        const std::int64_t start = task / groups * stride * n + first;
+        std::int64_t since[kDilationWidth];
+        std::fill(since, since + lines, grow + 1);
+        for (std::int64_t k = 0; k < n; ++k) {
+          const auto c = static_cast<std::size_t>(start + k * stride);
+          for (std::int64_t l = 0; l < lines; ++l) {
+            since[l] = cellHasFluid_[c + static_cast<std::size_t>(l)] ? 0 : since[l] + 1;
+            dilated_[c + static_cast<std::size_t>(l)] = since[l] <= grow;
           }
-          since = grow + 1;
-          for (std::int64_t k = n - 1; k >= 0; --k) {
-            const auto c = static_cast<std::size_t>(start + k * stride);
-            since = cellHasFluid_[c] ? 0 : since + 1;
-            dilated_[c] = dilated_[c] || since <= grow;
+        }
+        std::fill(since, since + lines, grow + 1);
+        for (std::int64_t k = n - 1; k >= 0; --k) {
+          const auto c = static_cast<std::size_t>(start + k * stride);
+          for (std::int64_t l = 0; l < lines; ++l) {
+            since[l] = cellHasFluid_[c + static_cast<std::size_t>(l)] ? 0 : since[l] + 1;
+            dilated_[c + static_cast<std::size_t>(l)] =
+                dilated_[c + static_cast<std::size_t>(l)] || since[l] <= grow;
           }
         }
       });

@@ -102,6 +102,49 @@ TEST(NeighbourGrid, FindsLatticeNeighboursJustInsideTheRadius) {
   }
 }
 
+TEST(NeighbourGrid, WallsGetListsOnlyWithinTwoReachesOfFluidCells) {
+  // Fluid in one corner of a box of walls: a wall gets its (complete) list when its cell lies within
+  // 2 ceil(radius / cell) cells of a cell holding fluid along every axis, and none otherwise.
+  using Vec = Eigen::Vector3d;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double radius = 0.06, cell = 0.52 * radius;
+  std::vector<Vec> x(6000);
+  std::vector<ParticleType> type;
+  for (auto& p : x) {
+    p = Vec(u(rng), u(rng), u(rng));
+    type.push_back(p.x() < 0.3 && p.y() < 0.5 && p.z() < 0.2 ? ParticleType::Fluid : ParticleType::Wall);
+  }
+  NeighbourGrid<3> grid(Vec::Zero(), Vec::Ones(), cell);
+  std::vector<std::uint32_t> order;
+  grid.computeOrder(x, order);
+  std::vector<Vec> sorted;
+  std::vector<ParticleType> sortedType;
+  for (auto o : order) {
+    sorted.push_back(x[o]);
+    sortedType.push_back(type[o]);
+  }
+  NeighbourLists lists;
+  grid.buildLists(sorted, sortedType, kPressureTypes, radius, lists, maskOf(ParticleType::Wall), true);
+  auto cellOf = [&](const Vec& p) { return Eigen::Vector3i((p / cell).cast<int>()); };
+  const int grow = 2 * static_cast<int>(std::ceil(radius / cell));
+  int listed = 0, unlisted = 0;
+  for (std::size_t i = 0; i < sorted.size(); ++i) {
+    if (sortedType[i] != ParticleType::Wall) continue;
+    bool near = false;
+    for (std::size_t j = 0; j < sorted.size() && !near; ++j)
+      near = sortedType[j] == ParticleType::Fluid &&
+             (cellOf(sorted[i]) - cellOf(sorted[j])).cwiseAbs().maxCoeff() <= grow;
+    std::size_t expected = 0;
+    for (std::size_t j = 0; j < sorted.size(); ++j)
+      expected += near && j != i && (sorted[j] - sorted[i]).norm() < radius;
+    EXPECT_EQ(lists.offsets[i + 1] - lists.offsets[i], expected) << "wall particle " << i;
+    (near ? listed : unlisted) += 1;
+  }
+  EXPECT_GT(listed, 100);
+  EXPECT_GT(unlisted, 100);
+}
+
 TEST(NeighbourGrid, CellOrderKeepsNeighboursClose) {
   // After sorting, most listed neighbours sit within a small index distance (memory locality).
   using Vec = Eigen::Vector2d;
