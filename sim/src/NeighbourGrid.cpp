@@ -95,47 +95,83 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
   if (indirect) orderByCell(inCellOrder_);
   if (nearFluidOnly) {
     // Cells within two list radii of a cell holding fluid: far enough to see every particle a wet
-    // particle's operators touch. A separable dilation, one pass per axis.
-    cellHasFluid_.assign(cellStart_.size() - 1, 0);
-    for (std::size_t i = 0; i < x.size(); ++i)
-      if (type[i] == ParticleType::Fluid) cellHasFluid_[static_cast<std::size_t>(cellOfParticle_[i])] = 1;
+    // particle's operators touch. A separable dilation, one sweep per axis, over the box of the fluid
+    // cells grown by that reach only: the rest of the grid (the air of a tall domain, dry solids) stays
+    // unmarked without being swept.
+    const std::size_t cells = cellStart_.size() - 1;
+    cellHasFluid_.assign(cells, 0);
+    dilated_.assign(cells, 0);
     const std::int64_t grow = 2 * static_cast<std::int64_t>(std::ceil(radius / cellSize_));
-    dilated_.resize(cellHasFluid_.size());
-    const auto cells = static_cast<std::int64_t>(cellHasFluid_.size());
-    std::int64_t stride = 1;
+    std::int64_t lo[Dim], hi[Dim], stride[Dim];
     for (int a = 0; a < Dim; ++a) {
-      // The lines along axis a run through start + k * stride (k < n), start = outer * stride * n +
-      // inner: distance to the last fluid cell seen, forward then backward. Lines next to each other
-      // (consecutive inner) are swept together, cell row by cell row, so memory is read in order on every
-      // axis, not a cell every `stride` (the sweep along the last axis was a fifth of the lists' time).
-      const std::int64_t n = dims_[a];
-      const std::int64_t width = std::min<std::int64_t>(stride, kDilationWidth);
-      const std::int64_t groups = (stride + width - 1) / width;
-      tbb::parallel_for(std::int64_t(0), cells / (stride * n) * groups, [&](std::int64_t task) {
-        const std::int64_t first = (task % groups) * width;
-        const std::int64_t lines = std::min(width, stride - first);
-        const std::int64_t start = task / groups * stride * n + first;
-        std::int64_t since[kDilationWidth];
-        std::fill(since, since + lines, grow + 1);
-        for (std::int64_t k = 0; k < n; ++k) {
-          const auto c = static_cast<std::size_t>(start + k * stride);
-          for (std::int64_t l = 0; l < lines; ++l) {
-            since[l] = cellHasFluid_[c + static_cast<std::size_t>(l)] ? 0 : since[l] + 1;
-            dilated_[c + static_cast<std::size_t>(l)] = since[l] <= grow;
+      lo[a] = dims_[a];
+      hi[a] = -1;
+      stride[a] = a == 0 ? 1 : stride[a - 1] * dims_[a - 1];
+    }
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (type[i] != ParticleType::Fluid) continue;
+      std::int64_t c = cellOfParticle_[i];
+      cellHasFluid_[static_cast<std::size_t>(c)] = 1;
+      for (int a = 0; a < Dim; ++a) {
+        const std::int64_t along = c % dims_[a];
+        c /= dims_[a];
+        lo[a] = std::min(lo[a], along);
+        hi[a] = std::max(hi[a], along);
+      }
+    }
+    if (hi[0] >= 0) {
+      for (int a = 0; a < Dim; ++a) {
+        lo[a] = std::max<std::int64_t>(0, lo[a] - grow);
+        hi[a] = std::min<std::int64_t>(dims_[a] - 1, hi[a] + grow);
+      }
+      auto extent = [&](int a) { return hi[a] - lo[a] + 1; };
+      for (int a = 0; a < Dim; ++a) {
+        // Lines along axis a through the box: distance to the last fluid cell seen, forward then
+        // backward. Along axis 0 a line is contiguous; along the others, lines next to each other in
+        // axis 0 are swept together, cell row by cell row, so memory is read in order on every axis
+        // (a sweep cell by cell along the last axis was a fifth of the 3D lists' time).
+        const bool grouped = a > 0;
+        const std::int64_t width = grouped ? std::min(extent(0), kDilationWidth) : 1;
+        const std::int64_t chunks = grouped ? (extent(0) + width - 1) / width : 1;
+        std::int64_t tasks = chunks;
+        for (int b = 1; b < Dim; ++b)
+          if (b != a) tasks *= extent(b);
+        const std::int64_t n = extent(a), step = stride[a];
+        tbb::parallel_for(std::int64_t(0), tasks, [&](std::int64_t task) {
+          std::int64_t start = lo[a] * step, lines = 1;
+          if (grouped) {
+            const std::int64_t first = lo[0] + (task % chunks) * width;
+            lines = std::min(width, hi[0] + 1 - first);
+            start += first;
+            task /= chunks;
           }
-        }
-        std::fill(since, since + lines, grow + 1);
-        for (std::int64_t k = n - 1; k >= 0; --k) {
-          const auto c = static_cast<std::size_t>(start + k * stride);
-          for (std::int64_t l = 0; l < lines; ++l) {
-            since[l] = cellHasFluid_[c + static_cast<std::size_t>(l)] ? 0 : since[l] + 1;
-            dilated_[c + static_cast<std::size_t>(l)] =
-                dilated_[c + static_cast<std::size_t>(l)] || since[l] <= grow;
+          for (int b = 1; b < Dim; ++b) {
+            if (b == a) continue;
+            start += (lo[b] + task % extent(b)) * stride[b];
+            task /= extent(b);
           }
-        }
-      });
-      cellHasFluid_.swap(dilated_);
-      stride *= n;
+          std::int64_t since[kDilationWidth];
+          std::fill(since, since + lines, grow + 1);
+          for (std::int64_t k = 0; k < n; ++k) {
+            const auto c = static_cast<std::size_t>(start + k * step);
+            for (std::int64_t l = 0; l < lines; ++l) {
+              const auto q = c + static_cast<std::size_t>(l);
+              since[l] = cellHasFluid_[q] ? 0 : since[l] + 1;
+              dilated_[q] = since[l] <= grow;
+            }
+          }
+          std::fill(since, since + lines, grow + 1);
+          for (std::int64_t k = n - 1; k >= 0; --k) {
+            const auto c = static_cast<std::size_t>(start + k * step);
+            for (std::int64_t l = 0; l < lines; ++l) {
+              const auto q = c + static_cast<std::size_t>(l);
+              since[l] = cellHasFluid_[q] ? 0 : since[l] + 1;
+              dilated_[q] = dilated_[q] || since[l] <= grow;
+            }
+          }
+        });
+        cellHasFluid_.swap(dilated_);
+      }
     }
   }
 

@@ -103,7 +103,7 @@ TEST(NeighbourGrid, FindsLatticeNeighboursJustInsideTheRadius) {
 }
 
 TEST(NeighbourGrid, WallsGetListsOnlyWithinTwoReachesOfFluidCells) {
-  // Fluid in one corner of a box of walls: a wall gets its (complete) list when its cell lies within
+  // Fluid in the middle of a box of walls: a wall gets its (complete) list when its cell lies within
   // 2 ceil(radius / cell) cells of a cell holding fluid along every axis, and none otherwise.
   using Vec = Eigen::Vector3d;
   std::mt19937 rng(5);
@@ -113,7 +113,9 @@ TEST(NeighbourGrid, WallsGetListsOnlyWithinTwoReachesOfFluidCells) {
   std::vector<ParticleType> type;
   for (auto& p : x) {
     p = Vec(u(rng), u(rng), u(rng));
-    type.push_back(p.x() < 0.3 && p.y() < 0.5 && p.z() < 0.2 ? ParticleType::Fluid : ParticleType::Wall);
+    const bool inside =
+        p.x() > 0.35 && p.x() < 0.6 && p.y() > 0.3 && p.y() < 0.7 && p.z() > 0.4 && p.z() < 0.6;
+    type.push_back(inside ? ParticleType::Fluid : ParticleType::Wall);
   }
   NeighbourGrid<3> grid(Vec::Zero(), Vec::Ones(), cell);
   std::vector<std::uint32_t> order;
