@@ -36,9 +36,12 @@ class BlockSymmetricGaussSeidel {
       for (int i = first; i < last; ++i) {
         const int* row = inner_ + outer_[i];
         const int* rowEnd = inner_ + outer_[i + 1];
-        lowerBegin_[i] = static_cast<int>(std::lower_bound(row, rowEnd, first) - inner_);
+        // Most rows lie inside their block: searched only where they reach out of it.
+        lowerBegin_[i] =
+            static_cast<int>((*row >= first ? row : std::lower_bound(row, rowEnd, first)) - inner_);
         diagonalAt_[i] = static_cast<int>(std::lower_bound(row, rowEnd, i) - inner_);
-        upperEnd_[i] = static_cast<int>(std::lower_bound(row, rowEnd, last) - inner_);
+        upperEnd_[i] =
+            static_cast<int>((rowEnd[-1] < last ? rowEnd : std::lower_bound(row, rowEnd, last)) - inner_);
         inverseDiagonal_[i] = 1.0 / value_[diagonalAt_[i]];
       }
     });
