@@ -9,14 +9,22 @@
 
 using namespace mpscave::sim;
 
-/// The positions permuted into the grid's cell order (as the simulation keeps its particles).
+/// Particles (positions and types) permuted into the grid's cell order, as the simulation keeps them.
 template <int Dim>
-std::vector<Eigen::Matrix<double, Dim, 1>> inCellOrder(NeighbourGrid<Dim>& grid,
-                                                       const std::vector<Eigen::Matrix<double, Dim, 1>>& x) {
+struct CellOrdered {
+  std::vector<Eigen::Matrix<double, Dim, 1>> x;
+  std::vector<ParticleType> type;
+};
+template <int Dim>
+CellOrdered<Dim> inCellOrder(NeighbourGrid<Dim>& grid, const std::vector<Eigen::Matrix<double, Dim, 1>>& x,
+                             const std::vector<ParticleType>& type) {
   std::vector<std::uint32_t> order;
   grid.computeOrder(x, order);
-  std::vector<Eigen::Matrix<double, Dim, 1>> sorted;
-  for (auto o : order) sorted.push_back(x[o]);
+  CellOrdered<Dim> sorted;
+  for (auto o : order) {
+    sorted.x.push_back(x[o]);
+    sorted.type.push_back(type[o]);
+  }
   return sorted;
 }
 
@@ -35,14 +43,7 @@ void checkAgainstBruteForce(int count, double moved = 0.0, double cellFraction =
   for (int i = 0; i < count; i += 7) type[i] = ParticleType::Dummy;  // dummies get no list of their own
   const double radius = 0.11;
   NeighbourGrid<Dim> grid(Vec::Zero(), Vec::Ones(), cellFraction * radius);
-  std::vector<std::uint32_t> order;
-  grid.computeOrder(x, order);
-  std::vector<Vec> sorted;
-  std::vector<ParticleType> sortedType;
-  for (auto o : order) {
-    sorted.push_back(x[o]);
-    sortedType.push_back(type[o]);
-  }
+  auto [sorted, sortedType] = inCellOrder(grid, x, type);
   std::uniform_real_distribution<double> shift(-moved, moved);
   for (auto& p : sorted)
     for (int a = 0; a < Dim; ++a) p[a] = std::clamp(p[a] + shift(rng), 0.0, 1.0);
@@ -90,8 +91,8 @@ TEST(NeighbourGrid, FindsLatticeNeighboursJustInsideTheRadius) {
     for (int j = 0; j < 12; ++j)
       for (int i = 0; i < 12; ++i) x.emplace_back(0.003 + i * l0, 0.003 + j * l0, 0.003 + k * l0);
   NeighbourGrid<3> grid(Vec::Zero(), Vec::Constant(0.13), 0.52 * radius);
-  const std::vector<Vec> sorted = inCellOrder(grid, x);
-  std::vector<ParticleType> type(x.size(), ParticleType::Fluid);
+  const std::vector<ParticleType> type(x.size(), ParticleType::Fluid);
+  const std::vector<Vec> sorted = inCellOrder(grid, x, type).x;
   NeighbourLists lists;
   grid.buildLists(sorted, type, kAllTypes, radius, lists, 0, true);
   for (std::size_t i = 0; i < sorted.size(); ++i) {
@@ -118,14 +119,7 @@ TEST(NeighbourGrid, WallsGetListsOnlyWithinTwoReachesOfFluidCells) {
     type.push_back(inside ? ParticleType::Fluid : ParticleType::Wall);
   }
   NeighbourGrid<3> grid(Vec::Zero(), Vec::Ones(), cell);
-  std::vector<std::uint32_t> order;
-  grid.computeOrder(x, order);
-  std::vector<Vec> sorted;
-  std::vector<ParticleType> sortedType;
-  for (auto o : order) {
-    sorted.push_back(x[o]);
-    sortedType.push_back(type[o]);
-  }
+  const auto [sorted, sortedType] = inCellOrder(grid, x, type);
   NeighbourLists lists;
   grid.buildLists(sorted, sortedType, kPressureTypes, radius, lists, maskOf(ParticleType::Wall), true);
   auto cellOf = [&](const Vec& p) { return Eigen::Vector3i((p / cell).cast<int>()); };
@@ -154,8 +148,8 @@ TEST(NeighbourGrid, CellOrderKeepsNeighboursClose) {
   for (int j = 0; j < 60; ++j)
     for (int i = 0; i < 60; ++i) x.emplace_back((59 - i) * 0.01, (59 - j) * 0.01);  // reversed input order
   NeighbourGrid<2> grid(Vec::Zero(), Vec::Constant(0.6), 0.031);
-  const std::vector<Vec> sorted = inCellOrder(grid, x);
-  std::vector<ParticleType> type(x.size(), ParticleType::Fluid);
+  const std::vector<ParticleType> type(x.size(), ParticleType::Fluid);
+  const std::vector<Vec> sorted = inCellOrder(grid, x, type).x;
   NeighbourLists lists;
   grid.buildLists(sorted, type, kAllTypes, 0.031, lists);
   double sum = 0;
