@@ -129,7 +129,7 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
         // Lines along axis a through the box: distance to the last fluid cell seen, forward then
         // backward. Along axis 0 a line is contiguous; along the others, lines next to each other in
         // axis 0 are swept together, cell row by cell row, so memory is read in order on every axis
-        // (a sweep cell by cell along the last axis was a fifth of the 3D lists' time).
+        // (a sweep cell by cell along the last axis took about a sixth of the 3D neighbour phase).
         const bool grouped = a > 0;
         const std::int64_t width = grouped ? std::min(extent(0), kDilationWidth) : 1;
         const std::int64_t chunks = grouped ? (extent(0) + width - 1) / width : 1;
