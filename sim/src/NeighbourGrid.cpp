@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <limits>
 
 namespace mpscave::sim {
 
@@ -102,27 +103,22 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
     cellHasFluid_.assign(cells, 0);
     dilated_.assign(cells, 0);
     const std::int64_t grow = 2 * static_cast<std::int64_t>(std::ceil(radius / cellSize_));
-    std::int64_t lo[Dim], hi[Dim], stride[Dim];
-    for (int a = 0; a < Dim; ++a) {
-      lo[a] = dims_[a];
-      hi[a] = -1;
-      stride[a] = a == 0 ? 1 : stride[a - 1] * dims_[a - 1];
-    }
+    // The box from the fluid's extent: a cell index grows with the position, so the extreme positions
+    // lie in the extreme cells.
+    Vec low = Vec::Constant(std::numeric_limits<double>::infinity()), high = -low;
     for (std::size_t i = 0; i < x.size(); ++i) {
       if (type[i] != ParticleType::Fluid) continue;
-      std::int64_t c = cellOfParticle_[i];
-      cellHasFluid_[static_cast<std::size_t>(c)] = 1;
-      for (int a = 0; a < Dim; ++a) {
-        const std::int64_t along = c % dims_[a];
-        c /= dims_[a];
-        lo[a] = std::min(lo[a], along);
-        hi[a] = std::max(hi[a], along);
-      }
+      cellHasFluid_[static_cast<std::size_t>(cellOfParticle_[i])] = 1;
+      low = low.cwiseMin(x[i]);
+      high = high.cwiseMax(x[i]);
     }
-    if (hi[0] >= 0) {
+    if (low[0] <= high[0]) {
+      std::int64_t lo[Dim], hi[Dim], stride[Dim];
       for (int a = 0; a < Dim; ++a) {
-        lo[a] = std::max<std::int64_t>(0, lo[a] - grow);
-        hi[a] = std::min<std::int64_t>(dims_[a] - 1, hi[a] + grow);
+        lo[a] = std::max<std::int64_t>(0, static_cast<std::int64_t>((low[a] - lower_[a]) / cellSize_) - grow);
+        hi[a] = std::min<std::int64_t>(dims_[a] - 1,
+                                       static_cast<std::int64_t>((high[a] - lower_[a]) / cellSize_) + grow);
+        stride[a] = a == 0 ? 1 : stride[a - 1] * dims_[a - 1];
       }
       auto extent = [&](int a) { return hi[a] - lo[a] + 1; };
       for (int a = 0; a < Dim; ++a) {

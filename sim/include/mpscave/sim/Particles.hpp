@@ -67,7 +67,8 @@ struct NeighbourRange {
   const std::uint32_t* end() const { return last; }
 };
 
-/// One neighbour j of a particle i within the gradient radius, as the gradient-radius operators read it.
+/// One neighbour j of a particle i within the gradient radius (weight > 0), as the gradient-radius
+/// operators read it.
 template <int Dim>
 struct PairRef {
   const Eigen::Matrix<double, Dim, 1>& r;  ///< x_j - x_i, m
@@ -78,7 +79,7 @@ struct PairRef {
 
 /// One neighbour j of a particle i within the Laplacian radius.
 struct LaplacianPairRef {
-  double w;  ///< w(|r|) with re_laplacian
+  double w;  ///< w(|r|) with re_laplacian (> 0)
   std::uint32_t j;
 };
 
@@ -212,7 +213,7 @@ struct Operators {
                       Pairs pairs, double n0, TypeMask mask) {
     Vec g = Vec::Zero();
     for (const auto& q : pairs)
-      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) g += (phi[q.j] - phiRef) * q.wOverR2 * q.r;
+      if (maskOf(type[q.j]) & mask) g += (phi[q.j] - phiRef) * q.wOverR2 * q.r;
     return g * (Dim / n0);
   }
 
@@ -221,7 +222,7 @@ struct Operators {
                                      const std::vector<double>& phi, Pairs pairs, TypeMask mask) {
     double m = phi[i];
     for (const auto& q : pairs)
-      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) m = std::min(m, phi[q.j]);
+      if (maskOf(type[q.j]) & mask) m = std::min(m, phi[q.j]);
     return m;
   }
 
@@ -230,7 +231,7 @@ struct Operators {
   static Mat correctionMatrix(const std::vector<ParticleType>& type, Pairs pairs, double n0, TypeMask mask) {
     Mat m = Mat::Zero();
     for (const auto& q : pairs)
-      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) m += q.wOverR2 * q.r * q.r.transpose();
+      if (maskOf(type[q.j]) & mask) m += q.wOverR2 * q.r * q.r.transpose();
     return m * (Dim / n0);
   }
 
@@ -245,7 +246,7 @@ struct Operators {
     Vec g = Vec::Zero();
     Mat m = Mat::Zero();
     for (const auto& q : pairs)
-      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) {
+      if (maskOf(type[q.j]) & mask) {
         g += (phi[q.j] - phiRef) * q.wOverR2 * q.r;
         m += q.wOverR2 * q.r * q.r.transpose();
       }
@@ -257,7 +258,7 @@ struct Operators {
                               Pairs pairs, double n0, TypeMask mask) {
     Mat g = Mat::Zero();
     for (const auto& q : pairs)
-      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0)
+      if (maskOf(type[q.j]) & mask)
         g += (v[q.j] - v[i]) * (q.wOverR2 * q.r.transpose());
     return g * (Dim / n0);
   }
@@ -268,7 +269,7 @@ struct Operators {
                            Pairs pairs, double n0, TypeMask mask) {
     double d = 0.0;
     for (const auto& q : pairs)
-      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) d += (v[q.j] - v[i]).dot(q.r) * q.wOverR2;
+      if (maskOf(type[q.j]) & mask) d += (v[q.j] - v[i]).dot(q.r) * q.wOverR2;
     return d * (Dim / n0);
   }
 
@@ -305,7 +306,7 @@ struct Operators {
     Vec sum = Vec::Zero();
     int count = 0;
     for (const auto& q : pairs)
-      if ((maskOf(type[q.j]) & mask) && q.wGradient > 0.0) {
+      if (maskOf(type[q.j]) & mask) {
         sum += q.r;
         ++count;
       }
