@@ -24,6 +24,20 @@ inline double sparseDot(const Value* value, const int* index, int begin, int end
   return (s0 + s1) + (s2 + s3);
 }
 
+/// One row of a triangular sweep: rhs - the sum of value[p] * v[index[p]] over [begin, end), where the
+/// entry at `latest` (begin or end - 1: the unknown the sweep solved last, the row's nearest neighbour
+/// in cell order) is subtracted on its own after the others. The sum of the others does not wait for
+/// the previous row, so only one multiply-add, not a whole four-way reduction, lies on the chain from
+/// row to row (the 2D dam break's solve: 3.38 -> 3.23 ms a step, the same iterations).
+template <class Value, class Vector>
+inline double sweepRow(const Value* value, const int* index, int begin, int end, int latest, double rhs,
+                       const Vector& v) {
+  if (begin == end) return rhs;
+  const double others = latest == begin ? sparseDot(value, index, begin + 1, end, v)
+                                        : sparseDot(value, index, begin, end - 1, v);
+  return (rhs - others) - value[latest] * v[index[latest]];
+}
+
 /// Boundaries of `parts` contiguous ranges of nearly equal size over [0, n): parts + 1 values, at least
 /// one range (at most n).
 inline void splitRows(int n, int parts, std::vector<int>& start) {

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <cmath>
+
 #include "SimTestSupport.hpp"
 #include "mpscave/sim/PressureSolver.hpp"
 #include "mpscave/sim/Simulation.hpp"
@@ -107,6 +109,43 @@ TEST(PressureSolver, ReportsNonConvergence) {
     const SolveReport r = makePressureSolver(kind, 1e-12, 2)->solve(a, Eigen::VectorXd::Ones(a.rows()), x);
     EXPECT_FALSE(r.converged) << toString(kind);
     EXPECT_EQ(r.iterations, 2) << toString(kind);
+  }
+}
+
+TEST(PressureSolver, StopsWhereTheResidualFirstReachesTheTolerance) {
+  // The tolerance is on the residual |b - Ax| / |b|: a solver stops at the first iteration where it is
+  // reached (here: none of the eight iterations before it), and reports it, whatever it updates on the
+  // way. Two preconditioner blocks (22,500 rows), a warm start and a right-hand side that are not smooth.
+  const SparseMatrix a = poisson(150);
+  Eigen::VectorXd b(a.rows()), start(a.rows());
+  for (Eigen::Index i = 0; i < a.rows(); ++i) {
+    b[i] = 1.0 + std::sin(0.37 * static_cast<double>(i));
+    start[i] = 50.0 * std::cos(0.11 * static_cast<double>(i));
+  }
+  const double tolerance = 1e-6;
+  for (SolverKind kind : kIterative) {
+    auto trueResidual = [&](int maxIterations, SolveReport& report) {
+      Eigen::VectorXd x = start;
+      report = makePressureSolver(kind, tolerance, maxIterations)->solve(a, b, x);
+      return (b - a * x).norm() / b.norm();
+    };
+    SolveReport done;
+    trueResidual(1000, done);
+    ASSERT_TRUE(done.converged) << toString(kind);
+    ASSERT_GT(done.iterations, 3) << toString(kind);
+    for (int k = std::max(1, done.iterations - 8); k <= done.iterations; ++k) {
+      SolveReport r;
+      const double residual = trueResidual(k, r);
+      EXPECT_EQ(r.iterations, k) << toString(kind);
+      EXPECT_NEAR(r.residual, residual, 1e-3 * residual) << toString(kind) << " after " << k;
+      if (k < done.iterations) {
+        EXPECT_GT(residual, tolerance) << toString(kind) << " went on after reaching it at " << k;
+        EXPECT_FALSE(r.converged) << toString(kind) << " after " << k;
+      } else {
+        EXPECT_LE(residual, tolerance) << toString(kind);
+        EXPECT_TRUE(r.converged) << toString(kind);
+      }
+    }
   }
 }
 
