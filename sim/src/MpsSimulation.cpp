@@ -181,6 +181,7 @@ class MpsSimulation final : public Simulation {
   /// Removes the particles whose `keep` is 0 from every per-particle array.
   void compact(const std::vector<std::uint8_t>& keep);
   void appendParticle(const Vec& x, const Vec& v, ParticleType t);
+  void computeWallDensity();
   bool inflowActive(const Inflow& in) const { return time_ >= in.start - 1e-12 && time_ < in.end; }
   Vec drivenVelocity(std::size_t i) const {
     return scene_.inflows[driven_[i] - 1].velocity.template head<Dim>();
@@ -257,6 +258,9 @@ class MpsSimulation final : public Simulation {
   std::vector<Vec> x_, v_;
   std::vector<double> p_, n_;
   std::vector<double> rho_;  // density carried by continuity (deformation estimate), kg/m^3
+  // Wall particles: the number density that walls and dummies give them, fixed since neither moves. A
+  // wall with no fluid within a list radius has this one and nothing else, so it needs no list.
+  std::vector<double> wallDensity_;
   std::vector<ParticleType> type_;
   std::vector<std::uint32_t> id_;
   std::vector<std::uint8_t> surface_;
@@ -319,6 +323,7 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
   pairs_.oneWeight = reGrad_ == reLap_;
   inflowTravel_.assign(scene.inflows.size(), l0_);  // the first layer is due when an inflow starts
   generateParticles(solids);
+  computeWallDensity();
   if (!solids.empty()) solidField_ = SolidField<Dim>(solids, scene.domain, 0.5 * l0_);
 }
 
@@ -470,11 +475,26 @@ void MpsSimulation<Dim>::generateParticles(const std::vector<SolidShape>& solids
 }
 
 template <int Dim>
+void MpsSimulation<Dim>::computeWallDensity() {
+  NeighbourLists lists;
+  grid_->buildLists(x_, type_, maskOf(ParticleType::Wall), reGrad_, lists);
+  wallDensity_.assign(x_.size(), k_.n0Gradient);
+  parallelFor(x_.size(), [&](std::size_t i) {
+    if (type_[i] != ParticleType::Wall) return;
+    double n = 0.0;
+    for (std::uint32_t j : lists.of(i))
+      if (type_[j] != ParticleType::Fluid) n += weight((x_[j] - x_[i]).norm(), reGrad_);
+    wallDensity_[i] = n;
+  });
+}
+
+template <int Dim>
 void MpsSimulation<Dim>::appendParticle(const Vec& x, const Vec& v, ParticleType t) {
   x_.push_back(x);
   v_.push_back(v);
   p_.push_back(0.0);
   n_.push_back(k_.n0Gradient);
+  wallDensity_.push_back(k_.n0Gradient);
   rho_.push_back(scene_.rho0);
   type_.push_back(t);
   id_.push_back(nextId_++);
@@ -496,6 +516,7 @@ void MpsSimulation<Dim>::compact(const std::vector<std::uint8_t>& keep) {
   apply(v_);
   apply(p_);
   apply(n_);
+  apply(wallDensity_);
   apply(rho_);
   apply(type_);
   apply(id_);
@@ -603,6 +624,7 @@ void MpsSimulation<Dim>::sortAndListNeighbours() {
   permute(v_, scratchVec_);
   permute(p_, scratchDouble_);
   permute(rho_, scratchDouble_);
+  permute(wallDensity_, scratchDouble_);
   permute(type_, scratchType_);
   permute(id_, scratchId_);
   permute(xStar_, scratchVec_);
@@ -723,10 +745,13 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
     collectPairsOf(i, xStar_);
     const PairRange<Dim> nb = pairs(i);
     const LaplacianPairRange<Dim> wide = laplacianPairs(i);
-    // A wall far from water has no list: it is not in the system.
+    // A wall with no fluid within a list radius has no list and is not in the system; its number density,
+    // from the walls and dummies alone, still says whether it is surface (P = 0) to the wet walls next
+    // to it.
     if (nb.empty() && wide.empty() && type_[i] == ParticleType::Wall) {
-      n_[i] = n0;
-      surface_[i] = 0;
+      n_[i] = wallDensity_[i];
+      surface_[i] = n_[i] < beta * n0;
+      if (surface_[i]) role_[i] = Role::Dirichlet;
       return;
     }
     n_[i] = Ops::numberDensity(type_, nb);

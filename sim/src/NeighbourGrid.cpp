@@ -95,14 +95,13 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
   const bool indirect = !sorted && !std::is_sorted(cellOfParticle_.begin(), cellOfParticle_.end());
   if (indirect) orderByCell(inCellOrder_);
   if (nearFluidOnly) {
-    // Cells within two list radii of a cell holding fluid: far enough to see every particle a wet
-    // particle's operators touch. A separable dilation, one sweep per axis, over the box of the fluid
-    // cells grown by that reach only: the rest of the grid (the air of a tall domain, dry solids) stays
-    // unmarked without being swept.
+    // Cells within a list radius of a cell holding fluid: every particle with fluid in its list. A
+    // separable dilation, one sweep per axis, over the box of the fluid cells grown by that reach only:
+    // the rest of the grid (the air of a tall domain, dry solids) stays unmarked without being swept.
     const std::size_t cells = cellStart_.size() - 1;
     cellHasFluid_.assign(cells, 0);
     dilated_.assign(cells, 0);
-    const std::int64_t grow = 2 * static_cast<std::int64_t>(std::ceil(radius / cellSize_));
+    const std::int64_t grow = static_cast<std::int64_t>(std::ceil(radius / cellSize_));
     // The box from the fluid's extent: a cell index grows with the position, so the extreme positions
     // lie in the extreme cells.
     Vec low = Vec::Constant(std::numeric_limits<double>::infinity()), high = -low;

@@ -103,9 +103,11 @@ TEST(NeighbourGrid, FindsLatticeNeighboursJustInsideTheRadius) {
   }
 }
 
-TEST(NeighbourGrid, WallsGetListsOnlyWithinTwoReachesOfFluidCells) {
+TEST(NeighbourGrid, WallsGetListsOnlyWithinReachOfFluidCells) {
   // Fluid in the middle of a box of walls: a wall gets its (complete) list when its cell lies within
-  // 2 ceil(radius / cell) cells of a cell holding fluid along every axis, and none otherwise.
+  // ceil(radius / cell) cells of a cell holding fluid along every axis, and none otherwise; so every wall
+  // with fluid closer than the radius has one (the simulation gives the others their number density from
+  // walls and dummies alone).
   using Vec = Eigen::Vector3d;
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -123,8 +125,8 @@ TEST(NeighbourGrid, WallsGetListsOnlyWithinTwoReachesOfFluidCells) {
   NeighbourLists lists;
   grid.buildLists(sorted, sortedType, kPressureTypes, radius, lists, maskOf(ParticleType::Wall), true);
   auto cellOf = [&](const Vec& p) { return Eigen::Vector3i((p / cell).cast<int>()); };
-  const int grow = 2 * static_cast<int>(std::ceil(radius / cell));
-  int listed = 0, unlisted = 0;
+  const int grow = static_cast<int>(std::ceil(radius / cell));
+  int listed = 0, unlisted = 0, wet = 0;
   for (std::size_t i = 0; i < sorted.size(); ++i) {
     if (sortedType[i] != ParticleType::Wall) continue;
     bool near = false;
@@ -132,12 +134,19 @@ TEST(NeighbourGrid, WallsGetListsOnlyWithinTwoReachesOfFluidCells) {
       near = sortedType[j] == ParticleType::Fluid &&
              (cellOf(sorted[i]) - cellOf(sorted[j])).cwiseAbs().maxCoeff() <= grow;
     std::size_t expected = 0;
-    for (std::size_t j = 0; j < sorted.size(); ++j)
-      expected += near && j != i && (sorted[j] - sorted[i]).norm() < radius;
+    bool fluidWithin = false;
+    for (std::size_t j = 0; j < sorted.size(); ++j) {
+      const bool within = j != i && (sorted[j] - sorted[i]).norm() < radius;
+      expected += near && within;
+      fluidWithin = fluidWithin || (within && sortedType[j] == ParticleType::Fluid);
+    }
     EXPECT_EQ(lists.offsets[i + 1] - lists.offsets[i], expected) << "wall particle " << i;
+    EXPECT_TRUE(near || !fluidWithin) << "wall particle " << i << " has fluid within the radius";
     (near ? listed : unlisted) += 1;
+    wet += fluidWithin;
   }
-  EXPECT_GT(listed, 100);
+  EXPECT_GT(wet, 50);
+  EXPECT_GT(listed, 2 * wet);
   EXPECT_GT(unlisted, 100);
 }
 

@@ -2,6 +2,10 @@
 // with wall particles at the surface and dummy particles inside.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
+#include "SimTestSupport.hpp"
+#include "mpscave/sim/Particles.hpp"
 #include "mpscave/sim/Scene.hpp"
 #include "mpscave/sim/Simulation.hpp"
 
@@ -48,4 +52,40 @@ TEST(ParticleSetup, TankLayersOpenSidesAndObstacles) {
   EXPECT_GT(obstacleDummy, 0);
   // Left wall: 2 layers x 10 rows, plus the bottom (2 layers under 0..0.12) and the corner block.
   EXPECT_GT(tankWall, 2 * 10 + 2 * 12);
+}
+
+TEST(ParticleSetup, DryWallsKeepTheNumberDensityOfTheirWalls) {
+  // Walls with no fluid within a list radius get no neighbour list; their number density, from the walls
+  // and dummies around them, still decides whether they are surface (P = 0) for the wet walls beside
+  // them. The tank's walls reach 0.3 m above the water: at the top and the open edges they are surface.
+  const Scene scene = test::shippedScene("dam_break_2d.json");
+  auto sim = Simulation::create(scene);
+  for (int k = 0; k < 3; ++k) sim->step();
+  const Snapshot s = sim->snapshot();
+  const auto& density = s.fields.at("number_density");  // n / n0
+  const auto& surface = s.fields.at("surface");
+  const double re = scene.reGradient * scene.l0, reach = 2.0 * re;
+  double n0 = 0.0;  // a lattice site's sum: the reference the snapshot divides by
+  for (int i = -3; i <= 3; ++i)
+    for (int j = -3; j <= 3; ++j) n0 += weight(scene.l0 * std::hypot(i, j), re);
+  int dry = 0, dryAtSurface = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.types[i] != ParticleType::Wall) continue;
+    double n = 0.0;
+    bool nearFluid = false;
+    for (std::size_t j = 0; j < s.size(); ++j) {
+      const double r = (s.positions[j] - s.positions[i]).cast<double>().norm();
+      if (s.types[j] == ParticleType::Fluid)
+        nearFluid = nearFluid || r < reach;
+      else if (j != i)
+        n += weight(r, re);
+    }
+    if (nearFluid) continue;
+    ++dry;
+    EXPECT_NEAR(density[i], n / n0, 1e-5) << "wall particle " << i;
+    EXPECT_EQ(surface[i] > 0.5f, n < scene.surfaceBeta * n0) << "wall particle " << i;
+    dryAtSurface += surface[i] > 0.5f;
+  }
+  EXPECT_GT(dry, 500);
+  EXPECT_GT(dryAtSurface, 50);
 }

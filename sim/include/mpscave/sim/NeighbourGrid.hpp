@@ -39,7 +39,8 @@ class NeighbourGrid {
   /// Bins the particles and lists, for every particle whose type is in `centres`, all other particles
   /// closer than `radius` (m), in increasing index order. Fastest for particles in cell order (as
   /// computeOrder leaves them); particles that moved since are found too. Particles of the types in
-  /// `nearFluidOnly` get a list only when a cell within reach holds a fluid particle (dry walls need none).
+  /// `nearFluidOnly` get a list only when a cell within `radius` holds a fluid particle (so every one with
+  /// fluid closer than the radius has one; dry walls need none).
   /// `sorted`: x is what the last computeOrder was given, permuted by its order, so the bins it made still
   /// hold (once). Parallel (TBB).
   void buildLists(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres,
