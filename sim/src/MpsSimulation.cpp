@@ -807,12 +807,15 @@ void MpsSimulation<Dim>::excludeClustersWithoutDirichlet(StepReport& report) {
     }
   const int* outer = a_.outerIndexPtr();
   const int* inner = a_.innerIndexPtr();
-  for (std::size_t k = 0; k < queue.size() && queue.size() < rows; ++k)
+  for (std::size_t k = 0; k < queue.size() && queue.size() < rows; ++k) {
+    // The queue jumps through the matrix: fetch the columns of a row a few places ahead.
+    if (k + 8 < queue.size()) __builtin_prefetch(inner + outer[queue[k + 8]]);
     for (int q = outer[queue[k]]; q < outer[queue[k] + 1]; ++q)
       if (!reached[static_cast<std::size_t>(inner[q])]) {
         reached[static_cast<std::size_t>(inner[q])] = 1;
         queue.push_back(static_cast<std::uint32_t>(inner[q]));
       }
+  }
   if (queue.size() == rows) return;
   double* value = a_.valuePtr();
   for (std::size_t r = 0; r < rows; ++r)
