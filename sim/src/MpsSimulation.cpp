@@ -51,6 +51,19 @@ double parallelMax(std::size_t n, F&& f) {
       [](double a, double b) { return std::max(a, b); });
 }
 
+/// The smallest i in [0, n) with f(i) true, or n: chunks searched in parallel, each from its start.
+template <class F>
+std::size_t firstWhere(std::size_t n, F&& f) {
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, n, 4096), n,
+      [&](const tbb::blocked_range<std::size_t>& r, std::size_t first) {
+        for (std::size_t i = r.begin(); i != r.end() && i < first; ++i)
+          if (f(i)) return i;
+        return first;
+      },
+      [](std::size_t a, std::size_t b) { return std::min(a, b); });
+}
+
 class PhaseTimer {
  public:
   PhaseTimer(PhaseTimes& t, int phase) : t_(t), phase_(phase), start_(Clock::now()) {}
@@ -913,11 +926,10 @@ void MpsSimulation<Dim>::solve(StepReport& report) {
     }
   }
   const bool clamp = scene_.negativePressure == NegativePressure::Clamp;
-  for (std::size_t i = 0; i < x_.size(); ++i) {
-    double p = row_[i] >= 0 ? solution_[row_[i]] : 0.0;
-    if (!std::isfinite(p)) fail(i, "pressure", "not finite after the solve");
-    p_[i] = clamp ? std::max(p, 0.0) : p;
-  }
+  auto solved = [&](std::size_t i) { return row_[i] >= 0 ? solution_[row_[i]] : 0.0; };
+  const std::size_t bad = firstWhere(x_.size(), [&](std::size_t i) { return !std::isfinite(solved(i)); });
+  if (bad < x_.size()) fail(bad, "pressure", "not finite after the solve");
+  parallelFor(x_.size(), [&](std::size_t i) { p_[i] = clamp ? std::max(solved(i), 0.0) : solved(i); });
 }
 
 template <int Dim>
@@ -968,7 +980,15 @@ void MpsSimulation<Dim>::correct(double dt) {
 
 template <int Dim>
 void MpsSimulation<Dim>::checkState() const {
-  for (std::size_t i = 0; i < x_.size(); ++i) {
+  auto bad = [&](std::size_t i) {
+    if (type_[i] != ParticleType::Fluid) return false;
+    if (!x_[i].allFinite() || !v_[i].allFinite()) return true;
+    for (int a = 0; a < Dim; ++a)
+      if (x_[i][a] < domainMin_[a] || x_[i][a] > domainMax_[a]) return true;
+    return false;
+  };
+  // The first failing particle, found in parallel, then reported as before.
+  for (std::size_t i = firstWhere(x_.size(), bad); i < x_.size(); ++i) {
     if (type_[i] != ParticleType::Fluid) continue;
     if (!x_[i].allFinite()) fail(i, "position", "not finite (the step blew up)");
     if (!v_[i].allFinite()) fail(i, "velocity", "not finite (the step blew up)");
