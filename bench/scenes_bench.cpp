@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
   app.add_option("--solver", solvers,
                  "Pressure solvers to run each scene with, one after the other (default: the scene's own)")
       ->delimiter(',')
-      ->check(CLI::IsMember({"deflated-cg", "iccg", "cholmod"}));
+      ->check(CLI::IsMember(sim::solverWords()));
   CLI11_PARSE(app, argc, argv);
   if (solvers.empty()) solvers.emplace_back();
   tbb::global_control control(tbb::global_control::max_allowed_parallelism,

@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
   app.add_option("--warmup", warmup, "Simulated seconds before measuring (the collapse under way)");
   app.add_option("--solver", solvers, "Pressure solvers to compare side by side: deflated-cg, iccg, cholmod")
       ->delimiter(',')
-      ->check(CLI::IsMember({"deflated-cg", "iccg", "cholmod"}));
+      ->check(CLI::IsMember(solverWords()));
   CLI11_PARSE(app, argc, argv);
 
   std::vector<Case> cases;

@@ -124,16 +124,10 @@ const std::vector<Section>& schema() {
             kInf,
             false,
             {"number-density", "deformation"}},
-           {"solver",
-            Kind::Word,
-            "",
-            "\"deflated-cg\"",
+           {"solver", Kind::Word, "", "\"deflated-cg\"",
             "deflated-cg (conjugate gradient, symmetric Gauss-Seidel, deflated by particle aggregates), iccg "
             "(conjugate gradient, incomplete Cholesky) or cholmod (direct).",
-            -kInf,
-            kInf,
-            false,
-            {"deflated-cg", "iccg", "cholmod"}},
+            -kInf, kInf, false, solverWords()},
            {"tolerance", Kind::Number, "", "1e-6", "Relative residual |b - Ax| / |b| the solve must reach.",
             0, 0.5, true},
            {"max_iterations", Kind::Integer, "", "2000", "Iterations before the solve counts as failed.", 1,
@@ -832,8 +826,14 @@ const char* toString(SolverKind k) {
   }
   return "deflated-cg";
 }
+std::vector<std::string> solverWords() {
+  std::vector<std::string> words;
+  for (SolverKind kind : kSolverKinds) words.emplace_back(toString(kind));
+  return words;
+}
+
 SolverKind solverKindFromWord(const std::string& word) {
-  for (SolverKind kind : {SolverKind::DeflatedCg, SolverKind::Iccg, SolverKind::Cholmod})
+  for (SolverKind kind : kSolverKinds)
     if (word == toString(kind)) return kind;
   throw std::invalid_argument("unknown pressure solver \"" + word + "\"");
 }

@@ -150,7 +150,10 @@ std::string sceneParameterTable();
 const char* toString(PressureSource);
 const char* toString(DensityEstimate);
 const char* toString(SolverKind);
-/// The solver a scene word names ("deflated-cg", "iccg", "cholmod"); std::invalid_argument for others.
+/// Every solver kind, and their scene words ("deflated-cg", "iccg", "cholmod") in that order.
+constexpr SolverKind kSolverKinds[] = {SolverKind::DeflatedCg, SolverKind::Iccg, SolverKind::Cholmod};
+std::vector<std::string> solverWords();
+/// The solver a scene word names; std::invalid_argument for others.
 SolverKind solverKindFromWord(const std::string& word);
 
 }  // namespace mpscave::sim
