@@ -51,11 +51,10 @@ class BlockSymmetricGaussSeidel {
   void apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
     forEachBlock([&](int first, int last) {
       for (int i = first; i < last; ++i)  // (D + L) w = r
-        z[i] = sweepRow(value_, inner_, lowerBegin_[i], diagonalAt_[i], diagonalAt_[i] - 1, r[i], z) *
-               inverseDiagonal_[i];
+        z[i] = sweepRow<false>(value_, inner_, lowerBegin_[i], diagonalAt_[i], r[i], z) * inverseDiagonal_[i];
       for (int i = last - 1; i >= first; --i)  // (D + U) z = D w
-        z[i] += sweepRow(value_, inner_, diagonalAt_[i] + 1, upperEnd_[i], diagonalAt_[i] + 1, 0.0, z) *
-                inverseDiagonal_[i];
+        z[i] +=
+            sweepRow<true>(value_, inner_, diagonalAt_[i] + 1, upperEnd_[i], 0.0, z) * inverseDiagonal_[i];
     });
   }
 

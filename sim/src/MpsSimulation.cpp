@@ -980,26 +980,20 @@ void MpsSimulation<Dim>::correct(double dt) {
 
 template <int Dim>
 void MpsSimulation<Dim>::checkState() const {
-  auto bad = [&](std::size_t i) {
-    if (type_[i] != ParticleType::Fluid) return false;
-    if (!x_[i].allFinite() || !v_[i].allFinite()) return true;
-    for (int a = 0; a < Dim; ++a)
-      if (x_[i][a] < domainMin_[a] || x_[i][a] > domainMax_[a]) return true;
-    return false;
+  auto inside = [&](std::size_t i) {
+    return (x_[i].array() >= domainMin_.array()).all() && (x_[i].array() <= domainMax_.array()).all();
   };
-  // The first failing particle, found in parallel, then reported as before.
-  for (std::size_t i = firstWhere(x_.size(), bad); i < x_.size(); ++i) {
-    if (type_[i] != ParticleType::Fluid) continue;
-    if (!x_[i].allFinite()) fail(i, "position", "not finite (the step blew up)");
-    if (!v_[i].allFinite()) fail(i, "velocity", "not finite (the step blew up)");
-    for (int a = 0; a < Dim; ++a)
-      if (x_[i][a] < domainMin_[a] || x_[i][a] > domainMax_[a]) {
-        std::ostringstream s;
-        s << "left the domain at " << x_[i].transpose() << " (domain " << domainMin_.transpose() << " to "
-          << domainMax_.transpose() << "); speed " << v_[i].norm() << " m/s";
-        fail(i, "position", s.str());
-      }
-  }
+  // The first failing fluid particle (found in parallel, the smallest index), reported.
+  const std::size_t i = firstWhere(x_.size(), [&](std::size_t k) {
+    return type_[k] == ParticleType::Fluid && !(x_[k].allFinite() && v_[k].allFinite() && inside(k));
+  });
+  if (i == x_.size()) return;
+  if (!x_[i].allFinite()) fail(i, "position", "not finite (the step blew up)");
+  if (!v_[i].allFinite()) fail(i, "velocity", "not finite (the step blew up)");
+  std::ostringstream s;
+  s << "left the domain at " << x_[i].transpose() << " (domain " << domainMin_.transpose() << " to "
+    << domainMax_.transpose() << "); speed " << v_[i].norm() << " m/s";
+  fail(i, "position", s.str());
 }
 
 template <int Dim>

@@ -25,16 +25,18 @@ inline double sparseDot(const Value* value, const int* index, int begin, int end
 }
 
 /// One row of a triangular sweep: rhs - the sum of value[p] * v[index[p]] over [begin, end), where the
-/// entry at `latest` (begin or end - 1: the unknown the sweep solved last, the row's nearest neighbour
-/// in cell order) is subtracted on its own after the others. The sum of the others does not wait for
-/// the previous row, so only one multiply-add, not a whole four-way reduction, lies on the chain from
-/// row to row (the 2D dam break's solve: 3.38 -> 3.23 ms a step, the same iterations).
-template <class Value, class Vector>
-inline double sweepRow(const Value* value, const int* index, int begin, int end, int latest, double rhs,
+/// entry of the unknown the sweep solved last (the row's nearest neighbour in cell order: the last entry
+/// of a row's lower part going down, the first of its upper part going up, `kUpward`) is subtracted on
+/// its own after the others. The sum of the others does not wait for the previous row, so only one
+/// multiply-add, not a whole four-way reduction, lies on the chain from row to row (the 2D dam break's
+/// solve: 3.38 -> 3.23 ms a step, the same iterations).
+template <bool kUpward, class Value, class Vector>
+inline double sweepRow(const Value* value, const int* index, int begin, int end, double rhs,
                        const Vector& v) {
   if (begin == end) return rhs;
-  const double others = latest == begin ? sparseDot(value, index, begin + 1, end, v)
-                                        : sparseDot(value, index, begin, end - 1, v);
+  const int latest = kUpward ? begin : end - 1;
+  const double others =
+      kUpward ? sparseDot(value, index, begin + 1, end, v) : sparseDot(value, index, begin, end - 1, v);
   return (rhs - others) - value[latest] * v[index[latest]];
 }
 

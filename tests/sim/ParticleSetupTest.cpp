@@ -65,9 +65,8 @@ TEST(ParticleSetup, DryWallsKeepTheNumberDensityOfTheirWalls) {
   const auto& density = s.fields.at("number_density");  // n / n0
   const auto& surface = s.fields.at("surface");
   const double re = scene.reGradient * scene.l0, reach = 2.0 * re;
-  double n0 = 0.0;  // a lattice site's sum: the reference the snapshot divides by
-  for (int i = -3; i <= 3; ++i)
-    for (int j = -3; j <= 3; ++j) n0 += weight(scene.l0 * std::hypot(i, j), re);
+  // The reference the snapshot divides by: a lattice site's sum.
+  const double n0 = computeKernelConstants<2>(scene.l0, re, scene.reLaplacian * scene.l0).n0Gradient;
   int dry = 0, dryAtSurface = 0;
   for (std::size_t i = 0; i < s.size(); ++i) {
     if (s.types[i] != ParticleType::Wall) continue;
