@@ -47,8 +47,12 @@ int runSimulateCommand(const SimulateOptions& options) {
                 toString(scene.source), toString(scene.solver));
   if (!options.quiet) progress.line(header);
 
+  // Inflows add fluid and outflows remove it: the summary gives the count at the start, the end and the most.
+  const std::size_t initialFluid = sim->particleCount(ParticleType::Fluid);
+  std::size_t maxFluid = initialFluid;
   RunCallbacks callbacks;
   callbacks.onStep = [&](const StepReport& r, const Simulation& s) {
+    maxFluid = std::max(maxFluid, s.particleCount(ParticleType::Fluid));
     if (options.quiet) return;
     char detail[128];
     std::snprintf(detail, sizeof(detail), "dt %.2e s, %d it, res %.1e", r.dt, r.solverIterations,
@@ -74,7 +78,7 @@ int runSimulateCommand(const SimulateOptions& options) {
   nlohmann::json summary = {{"scene", options.scene},
                             {"dimension", scene.dimension},
                             {"l0", scene.l0},
-                            {"fluid_particles", sim->particleCount(ParticleType::Fluid)},
+                            {"initial_fluid_particles", initialFluid},
                             {"wall_particles", sim->particleCount(ParticleType::Wall)},
                             {"dummy_particles", sim->particleCount(ParticleType::Dummy)},
                             {"pressure_source", toString(scene.source)},
@@ -120,6 +124,8 @@ int runSimulateCommand(const SimulateOptions& options) {
                           {"meshes", series.count()},
                           {"mean_ms", surfaceMs / static_cast<double>(series.count())},
                           {"max_triangles", surfaceTriangles}};
+  summary["fluid_particles"] = sim->particleCount(ParticleType::Fluid);  // at the end, or at the failure
+  summary["max_fluid_particles"] = maxFluid;
   PhaseTimes phases = sim->phaseTimes();
   for (int p = 0; p < PhaseTimes::Count; ++p)
     summary["phase_seconds"][PhaseTimes::name(p)] = phases.seconds[p];

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 #include "RunBinary.hpp"
@@ -98,6 +99,42 @@ TEST_F(SimulateCommand, WritesSeriesDiagnosticsAndSummary) {
   // Not a terminal: plain progress lines, no carriage returns.
   EXPECT_EQ(r.output.find('\r'), std::string::npos);
   EXPECT_NE(r.output.find("done:"), std::string::npos);
+}
+
+// A scene that fills through an inflow and drains through an outflow: the summary gives the fluid
+// particles at the start (none), at the end (as the last diagnostics row) and the most.
+TEST_F(SimulateCommand, SummaryCountsTheFluidAtTheStartTheEndAndTheMost) {
+  const char* channel = R"({
+    "format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02,
+    "time": {"end": 0.5, "output_interval": 0.1, "max_dt": 0.005},
+    "pressure": {"tolerance": 1e-4},
+    "kernel": {"re_laplacian": 2.1},
+    "tank": {"min": [0, 0], "max": [0.6, 0.3], "open": ["top", "right"], "wall_layers": 2, "dummy_layers": 1},
+    "inflow": [{"min": [0.0, 0.0], "max": [0.06, 0.1], "velocity": [1.0, 0], "end": 0.2}],
+    "outflow": [{"min": [0.3, -0.06], "max": [0.7, 0.36]}],
+    "domain": {"min": [-0.06, -0.06], "max": [0.7, 0.36]}
+  })";
+  const auto out = dir_ / "out";
+  const Result r = run("simulate " + writeScene(channel) + " --out " + out.string() + " --quiet");
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::stringstream text;
+  text << std::ifstream(out / "summary.json").rdbuf();
+  auto count = [&](const std::string& key) {
+    std::smatch m;
+    const std::string s = text.str();
+    EXPECT_TRUE(std::regex_search(s, m, std::regex("\"" + key + "\": (\\d+)"))) << key << " in " << s;
+    return m.empty() ? -1L : std::stol(m[1].str());
+  };
+  std::ifstream csv(out / "diagnostics.csv");
+  std::string line, last;
+  while (std::getline(csv, line))
+    if (!line.empty()) last = line;
+  std::stringstream row(last);
+  std::string field;
+  for (int column = 0; column <= 5; ++column) std::getline(row, field, ',');  // fluid_particles
+  EXPECT_EQ(count("initial_fluid_particles"), 0);
+  EXPECT_EQ(count("fluid_particles"), std::stol(field)) << last;
+  EXPECT_GT(count("max_fluid_particles"), count("fluid_particles"));  // the outflow drained some
 }
 
 TEST_F(SimulateCommand, FailureExitsWith4AndKeepsEarlierOutputs) {
@@ -197,31 +234,37 @@ TEST_F(SimulateCommand, RenderThroughADisplayWithTracking) {
   summary << std::ifstream(dir_ / "cave" / "summary.json").rdbuf();
   EXPECT_NE(summary.str().find("\"render_ms_per_view\""), std::string::npos);
   // The recorded head path replays to the same images.
-  r = run("render --snapshot " + vtu + " --display " + displays + "cave4.json --tracking replay:" +
-          (dir_ / "head.csv").string() + " --frames 2 --pixel-scale 0.06 --out " + (dir_ / "replay").string());
+  r = run("render --snapshot " + vtu + " --display " + displays +
+          "cave4.json --tracking replay:" + (dir_ / "head.csv").string() +
+          " --frames 2 --pixel-scale 0.06 --out " + (dir_ / "replay").string());
   ASSERT_EQ(r.code, 0) << r.output;
   const auto bytes = [](const fs::path& p) {
     std::stringstream s;
     s << std::ifstream(p, std::ios::binary).rdbuf();
     return s.str();
   };
-  EXPECT_TRUE(bytes(dir_ / "cave" / "front_left_00001.png") == bytes(dir_ / "replay" / "front_left_00001.png"))
+  EXPECT_TRUE(bytes(dir_ / "cave" / "front_left_00001.png") ==
+              bytes(dir_ / "replay" / "front_left_00001.png"))
       << "the replayed head gives other images";
 
   // A head 5 cm behind the left wall: that wall is skipped (written black), the others drawn.
   r = run("render --snapshot " + vtu + " --display " + displays + "cave4.pvx --tracking fixed:-1.55,1.6,0" +
           " --pixel-scale 0.06 --stereo anaglyph --out " + (dir_ / "behind").string());
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("wall \"left\", left eye: the eye is 0.082 m behind the wall's plane; the wall is skipped"),
-            std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(
+                "wall \"left\", left eye: the eye is 0.082 m behind the wall's plane; the wall is skipped"),
+            std::string::npos)
+      << r.output;
   EXPECT_TRUE(fs::exists(dir_ / "behind" / "front_anaglyph_00000.png"));
 
   // Bad display file: exit 2, the file and the wall named, nothing drawn.
   std::ofstream(dir_ / "bad.json") << R"({"version": 1, "type": "cave", "walls": [{"name": "front",
       "lower_left": [0, 0, 0], "lower_right": [1, 0, 0], "upper_left": [0.5, 1, 0], "pixels": [64, 64]}]})";
-  r = run("render --snapshot " + vtu + " --display " + (dir_ / "bad.json").string() + " --out " + (dir_ / "bad").string());
+  r = run("render --snapshot " + vtu + " --display " + (dir_ / "bad.json").string() + " --out " +
+          (dir_ / "bad").string());
   EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("bad.json: wall \"front\" (/walls/0): corners do not form a rectangle"), std::string::npos)
+  EXPECT_NE(r.output.find("bad.json: wall \"front\" (/walls/0): corners do not form a rectangle"),
+            std::string::npos)
       << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "bad"));
   r = run("render --snapshot " + vtu + " --display " + displays + "cave4.json --tracking fixed:1,2 --out " +
@@ -229,11 +272,13 @@ TEST_F(SimulateCommand, RenderThroughADisplayWithTracking) {
   EXPECT_EQ(r.code, 2) << r.output;
 
   // Desktop window (Xvfb): the anaglyph window shows the frames; without an X display, exit 3.
-  r = run("render --snapshot " + vtu + " --display " + displays + "desktop.json --window --frames 3 --pixel-scale 0.1",
+  r = run("render --snapshot " + vtu + " --display " + displays +
+              "desktop.json --window --frames 3 --pixel-scale 0.1",
           "xvfb-run -a -s '-screen 0 1280x1024x24'");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("window \"front\": 1024x1024"), std::string::npos) << r.output;
-  r = run("render --snapshot " + vtu + " --display " + displays + "desktop.json --window --frames 1", "env -u DISPLAY");
+  r = run("render --snapshot " + vtu + " --display " + displays + "desktop.json --window --frames 1",
+          "env -u DISPLAY");
   EXPECT_EQ(r.code, 3) << r.output;
   EXPECT_NE(r.output.find("DISPLAY is unset"), std::string::npos) << r.output;
 
@@ -261,7 +306,8 @@ TEST_F(SimulateCommand, BakeAndPlayACache) {
   const std::string cave = std::string(MPSCAVE_ASSETS) + "/displays/cave4.json";
   r = run("play " + cache + " --display " + cave + " --pixel-scale 0.05 --out " + (dir_ / "p").string());
   ASSERT_EQ(r.code, 0) << r.output;
-  for (const char* name : {"front_left_00000.png", "front_right_00002.png", "unfolded_left_00002.png", "summary.json"})
+  for (const char* name :
+       {"front_left_00000.png", "front_right_00002.png", "unfolded_left_00002.png", "summary.json"})
     EXPECT_TRUE(fs::exists(dir_ / "p" / name)) << name;
   EXPECT_FALSE(fs::exists(dir_ / "p" / "front_left_00003.png"));
   std::stringstream summary;
@@ -280,7 +326,8 @@ TEST_F(SimulateCommand, BakeAndPlayACache) {
   };
   EXPECT_TRUE(bytes(dir_ / "p" / "front_left_00002.png") == bytes(dir_ / "q" / "front_left_00002.png"));
   // In a window (Xvfb) at real-time rate, to the cache's end.
-  r = run("play " + cache + " --display " + std::string(MPSCAVE_ASSETS) + "/displays/desktop.json --window --speed 0.5",
+  r = run("play " + cache + " --display " + std::string(MPSCAVE_ASSETS) +
+              "/displays/desktop.json --window --speed 0.5",
           "xvfb-run -a -s '-screen 0 1280x1024x24'");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("frames,"), std::string::npos) << r.output;
@@ -294,11 +341,13 @@ TEST_F(SimulateCommand, BakeAndPlayACache) {
   EXPECT_TRUE(fs::exists(dir_ / "c" / "front_left_00001.png"));
   EXPECT_FALSE(fs::exists(dir_ / "c" / "front_left_00002.png"));
   std::ofstream(dir_ / "none.mpscache") << "not a cache";
-  r = run("play " + (dir_ / "none.mpscache").string() + " --display " + cave + " --out " + (dir_ / "n").string());
+  r = run("play " + (dir_ / "none.mpscache").string() + " --display " + cave + " --out " +
+          (dir_ / "n").string());
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("not an mpscave particle cache"), std::string::npos) << r.output;
   std::ofstream(dir_ / "head.mpscache", std::ios::binary) << whole.substr(0, 2000);
-  r = run("play " + (dir_ / "head.mpscache").string() + " --display " + cave + " --out " + (dir_ / "h").string());
+  r = run("play " + (dir_ / "head.mpscache").string() + " --display " + cave + " --out " +
+          (dir_ / "h").string());
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("no frame before it to play"), std::string::npos) << r.output;
 }
@@ -309,8 +358,9 @@ TEST_F(SimulateCommand, RunThePipelineOffscreenAndLive) {
   const std::string scene = writeScene(kTiny);
   const std::string cave = std::string(MPSCAVE_ASSETS) + "/displays/cave4.json";
   for (const char* out : {"a", "b"}) {
-    const Result r = run("run " + scene + " --display " + cave + " --offscreen --fps 40 --pixel-scale 0.05 --out " +
-                         (dir_ / out).string() + " --tracking " + std::string(MPSCAVE_ASSETS) + "/tracking/look_around.json");
+    const Result r = run("run " + scene + " --display " + cave +
+                         " --offscreen --fps 40 --pixel-scale 0.05 --out " + (dir_ / out).string() +
+                         " --tracking " + std::string(MPSCAVE_ASSETS) + "/tracking/look_around.json");
     ASSERT_EQ(r.code, 0) << r.output;
   }
   const auto bytes = [](const fs::path& p) {
@@ -328,7 +378,8 @@ TEST_F(SimulateCommand, RunThePipelineOffscreenAndLive) {
   EXPECT_NE(summary.find("\"skipped_snapshots\": 0"), std::string::npos) << summary;
   EXPECT_NE(summary.find("\"pose_to_frame_ms\""), std::string::npos);
 
-  Result r = run("run " + scene + " --display " + std::string(MPSCAVE_ASSETS) + "/displays/desktop.json --pixel-scale 0.1",
+  Result r = run("run " + scene + " --display " + std::string(MPSCAVE_ASSETS) +
+                     "/displays/desktop.json --pixel-scale 0.1",
                  "xvfb-run -a -s '-screen 0 1280x1024x24'");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("\"mode\":\"live\""), std::string::npos) << r.output;
@@ -350,11 +401,14 @@ TEST_F(SimulateCommand, RunCommandLineErrorsExitWith2) {
   struct Case {
     std::string arguments, message;
   };
-  for (const Case& c : {Case{"run " + (dir_ / "missing.json").string() + " --display " + cave + out, "cannot open scene file"},
-                        Case{"run " + scene + " --display " + (dir_ / "cave9.json").string() + out, "cannot open the display file"},
-                        Case{"run " + scene + " --display " + cave + " --frames -3" + out, "--frames: Value -3 not in range"},
-                        Case{"run " + scene + " --display " + cave + " --frames abc" + out, "--frames: Value abc"},
-                        Case{"run " + scene + " --display " + cave + " --offscreen", "--offscreen needs --out"}}) {
+  for (const Case& c :
+       {Case{"run " + (dir_ / "missing.json").string() + " --display " + cave + out,
+             "cannot open scene file"},
+        Case{"run " + scene + " --display " + (dir_ / "cave9.json").string() + out,
+             "cannot open the display file"},
+        Case{"run " + scene + " --display " + cave + " --frames -3" + out, "--frames: Value -3 not in range"},
+        Case{"run " + scene + " --display " + cave + " --frames abc" + out, "--frames: Value abc"},
+        Case{"run " + scene + " --display " + cave + " --offscreen", "--offscreen needs --out"}}) {
     const Result r = run(c.arguments);
     EXPECT_EQ(r.code, 2) << c.arguments << "\n" << r.output;
     EXPECT_NE(r.output.find(c.message), std::string::npos) << c.arguments << "\n" << r.output;
@@ -370,8 +424,9 @@ TEST_F(SimulateCommand, EveryShippedSceneRunsAFewFramesOffscreen) {
     ++scenes;
     const fs::path out = dir_ / e.path().stem();
     // Three frames 0.01 s apart: the meshes, inflows and walls of each scene set up and step.
-    const Result r = run("run " + e.path().string() + " --display " + cave +
-                         " --offscreen --frames 3 --fps 100 --pixel-scale 0.04 --threads 2 --out " + out.string());
+    const Result r =
+        run("run " + e.path().string() + " --display " + cave +
+            " --offscreen --frames 3 --fps 100 --pixel-scale 0.04 --threads 2 --out " + out.string());
     ASSERT_EQ(r.code, 0) << e.path() << "\n" << r.output;
     EXPECT_TRUE(fs::exists(out / "unfolded_left_00002.png")) << e.path();
     EXPECT_TRUE(fs::exists(out / "summary.json")) << e.path();
@@ -383,7 +438,8 @@ TEST_F(SimulateCommand, EveryShippedSceneRunsAFewFramesOffscreen) {
 // bench/mpscave_study: a quick study of one case writes one CSV row per planned run; started again after
 // an interruption (rows lost), it runs only what is missing.
 TEST_F(SimulateCommand, StudyResumesWithoutRedoingFinishedRuns) {
-  const std::string study = std::string(MPSCAVE_STUDY) + " --quick --only still_2d --jobs 2 --out " + (dir_ / "s").string();
+  const std::string study =
+      std::string(MPSCAVE_STUDY) + " --quick --only still_2d --jobs 2 --out " + (dir_ / "s").string();
   auto run2 = [](const std::string& command) {
     Result r;
     FILE* pipe = popen((command + " 2>&1").c_str(), "r");
