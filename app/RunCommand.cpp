@@ -158,10 +158,15 @@ class Pipeline final : public WaterFrames {
   }
 
  private:
-  /// Publishes the state at t = k interval for every k (lock step: when asked; live: paced to real time).
+  /// Lock step: publishes the state at t = k interval for every k, when asked. Live: publishes the first
+  /// state at or after each k interval, paced to real time. Live steps are not cut to land on the frame
+  /// times: landing on every frame cuts an interval's last step short, up to one step more per frame
+  /// (flood_room knee-deep: 150 steps per simulated second instead of 135 at 30 frames per second).
   void simulate() {
     try {
       for (std::size_t k = 0;; ++k) {
+        if (!lockStep_ && k > 0)  // the state published last may lie past several frame times
+          k = std::max(k, static_cast<std::size_t>(sim_->time() / interval_ + 1e-9) + 1);
         const double target = static_cast<double>(k) * interval_;
         if (target > end_ + 1e-12 || (lockStep_ && k >= frames_)) break;
         if (lockStep_) {  // wait until the render thread gets near this frame
@@ -175,7 +180,7 @@ class Pipeline final : public WaterFrames {
             changed_.wait(lock, [&] { return stop_ || !paused_; });
             if (stop_) return;
           }
-          sim_->step(target - sim_->time());
+          sim_->step((lockStep_ ? target : end_) - sim_->time());
           std::lock_guard<std::mutex> lock(mutex_);
           ++steps_;
           simTime_ = sim_->time();
@@ -185,7 +190,7 @@ class Pipeline final : public WaterFrames {
         }
         if (!lockStep_) {  // never ahead of the wall clock
           std::unique_lock<std::mutex> lock(mutex_);
-          const double ahead = target - secondsSince(start_);
+          const double ahead = sim_->time() - secondsSince(start_);
           if (ahead > 0) {
             pacedSeconds_ += ahead;
             changed_.wait_for(lock, std::chrono::duration<double>(ahead), [&] { return stop_; });

@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -32,6 +33,8 @@ namespace {
 struct Window {
   double from = 0.0, until = 0.0;
   std::size_t fluidFrom = 0, fluidUntil = 0;
+  long steps = 0;          ///< steps taken in the window
+  double msPerStep = 0.0;  ///< wall ms per step
 };
 
 /// Simulated seconds per wall second over the window, with or without a surface per frame.
@@ -45,22 +48,26 @@ double factor(const sim::Scene& scene, const app::SceneGeometry& geometry, Windo
   const auto start = Clock::now();
   double next = w.from, surfaceTotal = 0.0;
   int surfaces = 0;
+  w.steps = 0;
   while (simulation->time() < until - 1e-12) {
-    const double target = std::min(until, next) > simulation->time() + 1e-12 ? std::min(until, next) : until;
-    simulation->step(target - simulation->time());
-    if (surface && simulation->time() >= next - 1e-12) {
+    // As `mpscave run` steps live: at the stable step, not cut to land on the frame times; a surface of
+    // the first state at or after each frame time.
+    simulation->step(until - simulation->time());
+    ++w.steps;
+    if (simulation->time() < next - 1e-12) continue;
+    if (surface) {
       const auto t0 = Clock::now();
       reconstructor.reconstruct(simulation->snapshot());
       surfaceTotal += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       ++surfaces;
-      next += 1.0 / fps;
-    } else if (!surface && simulation->time() >= next - 1e-12) {
-      next += 1.0 / fps;
     }
+    next = (std::floor(simulation->time() * fps + 1e-9) + 1.0) / fps;
   }
   surfaceMs = surfaces ? surfaceTotal / surfaces : 0.0;
   w.fluidUntil = simulation->particleCount(sim::ParticleType::Fluid);
-  return (simulation->time() - w.from) / std::chrono::duration<double>(Clock::now() - start).count();
+  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  w.msPerStep = w.steps ? 1e3 * wall / static_cast<double>(w.steps) : 0.0;
+  return (simulation->time() - w.from) / wall;
 }
 
 }  // namespace
@@ -91,8 +98,9 @@ int main(int argc, char** argv) {
     if (e.path().extension() == ".json" && (only.empty() || e.path().stem() == only))
       files.push_back(e.path());
   std::sort(files.begin(), files.end());
-  std::printf("%-16s %-11s %4s %8s %13s %14s %14s %17s %10s  %s\n", "scene", "solver", "dim", "l0 (m)",
-              "window (s)", "fluid", "sim s/wall s", "+surface s/wall s", "surface ms", "live?");
+  std::printf("%-16s %-11s %4s %8s %13s %14s %12s %8s %14s %17s %10s  %s\n", "scene", "solver", "dim",
+              "l0 (m)", "window (s)", "fluid", "steps/sim s", "ms/step", "sim s/wall s", "+surface s/wall s",
+              "surface ms", "live?");
   for (const auto& f : files)
     for (const std::string& solver : solvers) {
       sim::Scene scene = sim::loadScene(f.string());
@@ -109,14 +117,17 @@ int main(int argc, char** argv) {
       w.from = std::max(0.0, w.until - seconds);
       double surfaceMs = 0.0, ignored = 0.0;
       const double alone = factor(scene, geometry, w, fps, false, ignored);
+      const long steps = w.steps;
+      const double msPerStep = w.msPerStep;
       const double withSurface = factor(scene, geometry, w, fps, true, surfaceMs);
       const std::string window =
           std::to_string(w.from).substr(0, 4) + "-" + std::to_string(w.until).substr(0, 4);
       const std::string fluid = w.fluidFrom == w.fluidUntil
                                     ? std::to_string(w.fluidFrom)
                                     : std::to_string(w.fluidFrom) + "-" + std::to_string(w.fluidUntil);
-      std::printf("%-16s %-11s %4d %8.4g %13s %14s %14.3f %17.3f %10.1f  %s\n", f.stem().string().c_str(),
-                  sim::toString(scene.solver), scene.dimension, scene.l0, window.c_str(), fluid.c_str(),
+      std::printf("%-16s %-11s %4d %8.4g %13s %14s %12.0f %8.2f %14.3f %17.3f %10.1f  %s\n",
+                  f.stem().string().c_str(), sim::toString(scene.solver), scene.dimension, scene.l0,
+                  window.c_str(), fluid.c_str(), static_cast<double>(steps) / (w.until - w.from), msPerStep,
                   alone, withSurface, surfaceMs, withSurface >= 1.0 ? "yes" : "no: bake and play");
       std::fflush(stdout);
     }

@@ -394,6 +394,32 @@ TEST_F(SimulateCommand, RunThePipelineOffscreenAndLive) {
   EXPECT_TRUE(fs::exists(dir_ / "f" / "front_left_00000.png"));  // the frames before stay
 }
 
+// Live, the simulation steps at its own step and shows the first state at or after each frame time,
+// instead of cutting each frame's last step short to land on it (lock step does, for frames at exactly
+// k / fps): a fixed 5 ms step for 0.2 s at 30 frames per second is 40 steps live, 42 (7 a frame) in lock
+// step.
+TEST_F(SimulateCommand, LiveStepsAreNotCutToTheFrameTimes) {
+  std::string text = kTiny;
+  text.replace(text.find("\"end\": 0.05"), 11, "\"end\": 0.2, \"step\": \"fixed\", \"dt\": 0.005");
+  const std::string scene = writeScene(text);
+  auto steps = [](const std::string& output) {
+    std::smatch m;
+    EXPECT_TRUE(std::regex_search(output, m, std::regex("\"steps\": ?(\\d+)"))) << output;
+    return m.empty() ? -1L : std::stol(m[1].str());
+  };
+  Result r = run("run " + scene + " --display " + std::string(MPSCAVE_ASSETS) +
+                     "/displays/desktop.json --pixel-scale 0.1 --fps 30",
+                 "xvfb-run -a -s '-screen 0 1280x1024x24'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(steps(r.output), 40) << r.output;
+  r = run("run " + scene + " --display " + std::string(MPSCAVE_ASSETS) +
+          "/displays/cave4.json --offscreen --fps 30 --pixel-scale 0.02 --out " + (dir_ / "l").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::stringstream summary;
+  summary << std::ifstream(dir_ / "l" / "summary.json").rdbuf();
+  EXPECT_EQ(steps(summary.str()), 42) << summary.str();
+}
+
 TEST_F(SimulateCommand, RunCommandLineErrorsExitWith2) {
   const std::string scene = std::string(MPSCAVE_ASSETS) + "/scenes/dam_break_2d.json";
   const std::string cave = std::string(MPSCAVE_ASSETS) + "/displays/cave4.json";
