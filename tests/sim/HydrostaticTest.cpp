@@ -3,10 +3,14 @@
 // free surface stays put and no particle is lost. Scene: assets/scenes/hydrostatic_2d.json.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
+#include <string>
 
 #include "SimTestSupport.hpp"
+#include "mpscave/sim/Errors.hpp"
 #include "mpscave/sim/Run.hpp"
 #include "mpscave/sim/Simulation.hpp"
 
@@ -85,4 +89,90 @@ TEST(Hydrostatic, PressureAndSurfaceSettleToTheExactSolution) {
   EXPECT_LE(worstSurface, 0.005 * depth);
   EXPECT_EQ(lost, 0u);
   EXPECT_EQ(sim->particleCount(ParticleType::Fluid), fluidCount);
+}
+
+namespace {
+
+/// Mean pressure of the bottom fluid layer (z < l0) from 0.5 s on, the fluid particles past the first
+/// wall layer at any output, the deepest one past the walls' surface, and whether the run completed: still
+/// water 0.5 m deep in a 1.5 x 1.5 m tank at the room scenes' resolution (l0 = 0.1 m, Laplacian radius 2.1
+/// l0, nu = 0).
+struct StillWater3d {
+  double bottomPressure = 0.0;
+  std::size_t outside = 0;
+  float deepest = -1.0f;  ///< the furthest a fluid particle came past the walls' surface, m
+  bool completed = false;
+};
+
+StillWater3d stillWater3d(int wallLayers, int dummyLayers, double maxDt) {
+  const std::string text = R"({
+    "format": "mpscave-scene", "version": 1, "dimension": 3, "l0": 0.1, "nu": 0,
+    "time": {"end": 1.5, "output_interval": 0.1, "courant": 0.2, "max_dt": )" +
+                           std::to_string(maxDt) + R"(},
+    "pressure": {"tolerance": 1e-4},
+    "kernel": {"re_gradient": 2.1, "re_laplacian": 2.1},
+    "tank": {"min": [0, 0, 0], "max": [1.5, 1.5, 1.0], "open": ["top"], "wall_layers": )" +
+                           std::to_string(wallLayers) + R"(, "dummy_layers": )" +
+                           std::to_string(dummyLayers) +
+                           R"(},
+    "fluid": [{"min": [0, 0, 0], "max": [1.5, 1.5, 0.5]}]
+  })";
+  const Scene scene = parseScene(text, "still_water_3d.json");
+  auto sim = Simulation::create(scene);
+  StillWater3d r;
+  double sum = 0.0;
+  int samples = 0;
+  RunCallbacks callbacks;
+  callbacks.onOutput = [&](const Simulation& current, const StepReport&) {
+    const Snapshot s = current.snapshot();
+    const auto& p = s.fields.at("pressure");
+    double bottom = 0.0;
+    int count = 0;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (s.types[i] != ParticleType::Fluid) continue;
+      const Eigen::Vector3f x = s.positions[i];
+      // Past the first wall layer's centres (l0/2 behind the walls' surface).
+      if ((x.array() < -0.05f).any() || x[0] > 1.55f || x[1] > 1.55f) ++r.outside;
+      r.deepest = std::max({r.deepest, -x[0], -x[1], -x[2], x[0] - 1.5f, x[1] - 1.5f});
+      if (x[2] < 0.1f) {
+        bottom += p[i];
+        ++count;
+      }
+    }
+    if (current.time() >= 0.5 - 1e-9 && count > 0) {
+      sum += bottom / count;
+      ++samples;
+    }
+  };
+  try {
+    runSimulation(*sim, scene.endTime, callbacks);
+    r.completed = true;
+  } catch (const SimulationFailure&) {
+  }
+  r.bottomPressure = samples ? sum / samples : 0.0;
+  return r;
+}
+
+}  // namespace
+
+// Walls of one layer (the second a dummy, as flood_room's meshes have): with the Laplacian radius at
+// 2.1 l0 the second layer's weight in the first fluid layer's equations is at most 0.05-0.2 of a
+// neighbour's, so the bottom pressure is that of two wall layers (measured 3,994 against 3,968 Pa); and
+// at the largest step the room scenes take at rest (0.02 s) the water stays inside the first wall layer
+// (the corner particles come 0.02 m past the walls' surface, 0.05 m is the layer's centre). Two wall
+// layers and one dummy layer do not hold it there: the four corner particles sink through the floor and
+// the run fails at 0.5 s.
+TEST(Hydrostatic, OneWallLayerIn3dGivesTheBottomPressureOfTwoAndHoldsTheWaterAtTheLargestStep) {
+  const StillWater3d two = stillWater3d(2, 1, 0.01);
+  const StillWater3d one = stillWater3d(1, 2, 0.01);
+  const StillWater3d oneLargeStep = stillWater3d(1, 2, 0.02);
+  ASSERT_TRUE(two.completed && one.completed && oneLargeStep.completed);
+  std::printf(
+      "3D still water, bottom layer pressure: two wall layers %.0f Pa, one %.0f Pa (%.0f Pa at 0.02 s); "
+      "deepest past the walls' surface %.3f, %.3f, %.3f m\n",
+      two.bottomPressure, one.bottomPressure, oneLargeStep.bottomPressure, two.deepest, one.deepest,
+      oneLargeStep.deepest);
+  EXPECT_NEAR(one.bottomPressure / two.bottomPressure, 1.0, 0.015);
+  EXPECT_NEAR(oneLargeStep.bottomPressure / two.bottomPressure, 1.0, 0.015);
+  EXPECT_EQ(two.outside + one.outside + oneLargeStep.outside, 0u);
 }
