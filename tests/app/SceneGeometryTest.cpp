@@ -9,6 +9,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <utility>
 
 #include "RunBinary.hpp"
 #include "SceneGeometry.hpp"
@@ -75,6 +77,53 @@ TEST(SceneGeometry, FloodRoomFurnitureKeepsTheWaterOut) {
   }
   EXPECT_EQ(checks, 12);
   EXPECT_GT(fluid, 700u);  // the inflow ran: 800 particles a second
+}
+
+// The room scenes step at Courant 0.3 (the method's default is 0.2): the same water, a third fewer steps.
+// Run to T at the scene's Courant number and at 0.2: the fluid particle count (inflow in, outflows out)
+// within 2 %, the kinetic energy within 10 %, the water's mean position within half a particle spacing.
+// It guards the choice against a gross failure, not a sharp limit: 0.5 passes too (6 % more kinetic
+// energy in flood_room), 0.6 blows flood_room up within its first second. (A whole flood_room run at 0.4,
+// stepped to 0.1 s outputs, lost 9 % of its water to the outflows in a splash by 4 s; at 0.3 three did not.)
+TEST(SceneGeometry, RoomScenesAtTheirCourantNumberHoldTheWaterOfTheDefaultStep) {
+  for (const auto& [name, until] :
+       {std::pair<std::string, double>{"flood_room", 3.0}, {"tsunami_street", 1.5}}) {
+    sim::Scene scene = sim::loadScene(asset("scenes/" + name + ".json"));
+    const app::SceneGeometry g = app::loadSceneGeometry(scene);
+    EXPECT_GT(scene.courant, 0.2) << name;
+    struct Water {
+      std::size_t fluid = 0;
+      double kineticEnergy = 0.0;
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      long steps = 0;
+    };
+    auto run = [&](double courant) {
+      scene.courant = courant;
+      auto sim = app::createSimulation(scene, g);
+      Water w;
+      while (sim->time() < until - 1e-9) {
+        sim->step(until - sim->time());
+        ++w.steps;
+      }
+      const sim::Snapshot s = sim->snapshot();
+      for (std::size_t i = 0; i < s.size(); ++i)
+        if (s.types[i] == sim::ParticleType::Fluid) w.mean += s.positions[i].cast<double>();
+      w.fluid = sim->particleCount(sim::ParticleType::Fluid);
+      w.mean /= static_cast<double>(w.fluid);
+      w.kineticEnergy = sim->diagnostics().kineticEnergy;
+      return w;
+    };
+    const double own = scene.courant;
+    const Water a = run(own), b = run(0.2);
+    std::printf("%s at %.1f s, Courant %.2f / 0.2: %ld / %ld steps, %zu / %zu fluid, %.0f / %.0f J\n",
+                name.c_str(), until, own, a.steps, b.steps, a.fluid, b.fluid, a.kineticEnergy,
+                b.kineticEnergy);
+    EXPECT_NEAR(static_cast<double>(a.fluid) / static_cast<double>(b.fluid), 1.0, 0.02) << name;
+    EXPECT_NEAR(a.kineticEnergy / b.kineticEnergy, 1.0, 0.1) << name;
+    EXPECT_LT((a.mean - b.mean).norm(), 0.5 * scene.l0)
+        << name << ": " << a.mean.transpose() << " / " << b.mean.transpose();
+    EXPECT_LT(a.steps, b.steps) << name;
+  }
 }
 
 TEST(SceneGeometry, BadMeshesAreNamedByTheirPointer) {
