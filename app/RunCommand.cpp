@@ -161,7 +161,8 @@ class Pipeline final : public WaterFrames {
   /// Lock step: publishes the state at t = k interval for every k, when asked. Live: publishes the first
   /// state at or after each k interval, paced to real time. Live steps are not cut to land on the frame
   /// times: landing on every frame cuts an interval's last step short, up to one step more per frame
-  /// (flood_room knee-deep: 150 steps per simulated second instead of 135 at 30 frames per second).
+  /// (flood_room knee-deep at Courant 0.2 and 30 frames per second: 162 steps per simulated second
+  /// instead of 146).
   void simulate() {
     try {
       for (std::size_t k = 0;; ++k) {
