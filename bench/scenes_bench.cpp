@@ -33,13 +33,19 @@ namespace {
 struct Window {
   double from = 0.0, until = 0.0;
   std::size_t fluidFrom = 0, fluidUntil = 0;
-  long steps = 0;          ///< steps taken in the window
-  double msPerStep = 0.0;  ///< wall ms per step
 };
 
-/// Simulated seconds per wall second over the window, with or without a surface per frame.
-double factor(const sim::Scene& scene, const app::SceneGeometry& geometry, Window& w, double fps,
-              bool surface, double& surfaceMs) {
+/// One run over the window.
+struct Measured {
+  double factor = 0.0;     ///< simulated seconds per wall second
+  long steps = 0;          ///< steps taken in the window
+  double msPerStep = 0.0;  ///< wall ms per step
+  double surfaceMs = 0.0;  ///< mean ms per surface, when made
+};
+
+/// The window run with or without a surface per frame.
+Measured measure(const sim::Scene& scene, const app::SceneGeometry& geometry, Window& w, double fps,
+                 bool surface) {
   auto simulation = app::createSimulation(scene, geometry);
   while (simulation->time() < w.from - 1e-12) simulation->step(w.from - simulation->time());
   w.fluidFrom = simulation->particleCount(sim::ParticleType::Fluid);
@@ -48,12 +54,12 @@ double factor(const sim::Scene& scene, const app::SceneGeometry& geometry, Windo
   const auto start = Clock::now();
   double next = w.from, surfaceTotal = 0.0;
   int surfaces = 0;
-  w.steps = 0;
+  Measured m;
   while (simulation->time() < until - 1e-12) {
     // As `mpscave run` steps live: at the stable step, not cut to land on the frame times; a surface of
     // the first state at or after each frame time.
     simulation->step(until - simulation->time());
-    ++w.steps;
+    ++m.steps;
     if (simulation->time() < next - 1e-12) continue;
     if (surface) {
       const auto t0 = Clock::now();
@@ -63,11 +69,12 @@ double factor(const sim::Scene& scene, const app::SceneGeometry& geometry, Windo
     }
     next = (std::floor(simulation->time() * fps + 1e-9) + 1.0) / fps;
   }
-  surfaceMs = surfaces ? surfaceTotal / surfaces : 0.0;
+  m.surfaceMs = surfaces ? surfaceTotal / surfaces : 0.0;
   w.fluidUntil = simulation->particleCount(sim::ParticleType::Fluid);
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
-  w.msPerStep = w.steps ? 1e3 * wall / static_cast<double>(w.steps) : 0.0;
-  return (simulation->time() - w.from) / wall;
+  m.msPerStep = m.steps ? 1e3 * wall / static_cast<double>(m.steps) : 0.0;
+  m.factor = (simulation->time() - w.from) / wall;
+  return m;
 }
 
 }  // namespace
@@ -115,11 +122,8 @@ int main(int argc, char** argv) {
       Window w;
       w.until = std::min(scene.endTime, start + seconds);
       w.from = std::max(0.0, w.until - seconds);
-      double surfaceMs = 0.0, ignored = 0.0;
-      const double alone = factor(scene, geometry, w, fps, false, ignored);
-      const long steps = w.steps;
-      const double msPerStep = w.msPerStep;
-      const double withSurface = factor(scene, geometry, w, fps, true, surfaceMs);
+      const Measured alone = measure(scene, geometry, w, fps, false);
+      const Measured withSurface = measure(scene, geometry, w, fps, true);
       const std::string window =
           std::to_string(w.from).substr(0, 4) + "-" + std::to_string(w.until).substr(0, 4);
       const std::string fluid = w.fluidFrom == w.fluidUntil
@@ -127,8 +131,9 @@ int main(int argc, char** argv) {
                                     : std::to_string(w.fluidFrom) + "-" + std::to_string(w.fluidUntil);
       std::printf("%-16s %-11s %4d %8.4g %13s %14s %12.0f %8.2f %14.3f %17.3f %10.1f  %s\n",
                   f.stem().string().c_str(), sim::toString(scene.solver), scene.dimension, scene.l0,
-                  window.c_str(), fluid.c_str(), static_cast<double>(steps) / (w.until - w.from), msPerStep,
-                  alone, withSurface, surfaceMs, withSurface >= 1.0 ? "yes" : "no: bake and play");
+                  window.c_str(), fluid.c_str(), static_cast<double>(alone.steps) / (w.until - w.from),
+                  alone.msPerStep, alone.factor, withSurface.factor, withSurface.surfaceMs,
+                  withSurface.factor >= 1.0 ? "yes" : "no: bake and play");
       std::fflush(stdout);
     }
   std::printf(

@@ -43,6 +43,19 @@ const char* kTiny = R"({
   "fluid": [{"min": [0, 0], "max": [0.1, 0.1]}]
 })";
 
+std::string readText(const fs::path& path) {
+  std::stringstream s;
+  s << std::ifstream(path).rdbuf();
+  return s.str();
+}
+
+/// The integer after "key": in a JSON text (pretty-printed or compact), or -1 (and a failure) without one.
+long jsonCount(const std::string& text, const std::string& key) {
+  std::smatch m;
+  EXPECT_TRUE(std::regex_search(text, m, std::regex("\"" + key + "\": ?(\\d+)"))) << key << " in " << text;
+  return m.empty() ? -1L : std::stol(m[1].str());
+}
+
 }  // namespace
 
 TEST_F(SimulateCommand, BadSceneFilesExitWithCode2AndWriteNothing) {
@@ -117,14 +130,8 @@ TEST_F(SimulateCommand, SummaryCountsTheFluidAtTheStartTheEndAndTheMost) {
   const auto out = dir_ / "out";
   const Result r = run("simulate " + writeScene(channel) + " --out " + out.string() + " --quiet");
   ASSERT_EQ(r.code, 0) << r.output;
-  std::stringstream text;
-  text << std::ifstream(out / "summary.json").rdbuf();
-  auto count = [&](const std::string& key) {
-    std::smatch m;
-    const std::string s = text.str();
-    EXPECT_TRUE(std::regex_search(s, m, std::regex("\"" + key + "\": (\\d+)"))) << key << " in " << s;
-    return m.empty() ? -1L : std::stol(m[1].str());
-  };
+  const std::string summary = readText(out / "summary.json");
+  auto count = [&](const std::string& key) { return jsonCount(summary, key); };
   std::ifstream csv(out / "diagnostics.csv");
   std::string line, last;
   while (std::getline(csv, line))
@@ -402,22 +409,16 @@ TEST_F(SimulateCommand, LiveStepsAreNotCutToTheFrameTimes) {
   std::string text = kTiny;
   text.replace(text.find("\"end\": 0.05"), 11, "\"end\": 0.2, \"step\": \"fixed\", \"dt\": 0.005");
   const std::string scene = writeScene(text);
-  auto steps = [](const std::string& output) {
-    std::smatch m;
-    EXPECT_TRUE(std::regex_search(output, m, std::regex("\"steps\": ?(\\d+)"))) << output;
-    return m.empty() ? -1L : std::stol(m[1].str());
-  };
   Result r = run("run " + scene + " --display " + std::string(MPSCAVE_ASSETS) +
                      "/displays/desktop.json --pixel-scale 0.1 --fps 30",
                  "xvfb-run -a -s '-screen 0 1280x1024x24'");
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_EQ(steps(r.output), 40) << r.output;
+  EXPECT_EQ(jsonCount(r.output, "steps"), 40) << r.output;
   r = run("run " + scene + " --display " + std::string(MPSCAVE_ASSETS) +
           "/displays/cave4.json --offscreen --fps 30 --pixel-scale 0.02 --out " + (dir_ / "l").string());
   ASSERT_EQ(r.code, 0) << r.output;
-  std::stringstream summary;
-  summary << std::ifstream(dir_ / "l" / "summary.json").rdbuf();
-  EXPECT_EQ(steps(summary.str()), 42) << summary.str();
+  const std::string summary = readText(dir_ / "l" / "summary.json");
+  EXPECT_EQ(jsonCount(summary, "steps"), 42) << summary;
 }
 
 TEST_F(SimulateCommand, RunCommandLineErrorsExitWith2) {
