@@ -4,14 +4,89 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
 #include <limits>
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#define MPSCAVE_AVX2_SCAN 1
+#endif
 
 namespace mpscave::sim {
 
 namespace {
 constexpr std::int64_t kDilationWidth = 256;  // neighbouring lines swept together by one task
+
+#ifdef MPSCAVE_AVX2_SCAN
+/// For each 8-bit mask, the lanes that are set, in order (then zeros): the permutation that packs the
+/// candidates that passed to the front of a vector.
+struct PackTable {
+  alignas(32) std::array<std::array<std::int32_t, 8>, 256> lanes{};
+  PackTable() {
+    for (int m = 0; m < 256; ++m) {
+      int k = 0;
+      for (int l = 0; l < 8; ++l)
+        if (m & (1 << l)) lanes[static_cast<std::size_t>(m)][static_cast<std::size_t>(k++)] = l;
+    }
+  }
+};
+const PackTable kPack;
+
+/// Settles a candidate whose single-precision distance lies too close to the radius to decide (exactly as
+/// the scalar scan does).
+using ExactTest = bool (*)(const void* context, std::uint32_t k);
+
+/// The candidates k in the cell rows [begin[r], end[r]), r < rows, closer to the centre c than the
+/// radius, written to `out` in increasing order within each row (room for the rows' lengths + 8 entries);
+/// returns how many. Eight candidates at a time in single precision (coordinates relative to the grid's
+/// corner, in `p[0..Dim)`): below `lo2` a candidate is certainly inside, at or above `hi2` certainly
+/// outside (the bounds take the rounding of the coordinates and of the sum), and in between `exact`
+/// decides in double precision. `self` is never written.
+template <int Dim>
+__attribute__((target("avx2"))) std::uint32_t scanRowsAvx2(const float* const* p, const float* c, float lo2,
+                                                           float hi2, const std::uint32_t* begin,
+                                                           const std::uint32_t* end, int rows,
+                                                           std::uint32_t self, std::uint32_t* out,
+                                                           ExactTest exact, const void* context) {
+  const __m256 low = _mm256_set1_ps(lo2), high = _mm256_set1_ps(hi2);
+  __m256 centre[Dim];
+  for (int a = 0; a < Dim; ++a) centre[a] = _mm256_set1_ps(c[a]);
+  const __m256i ramp = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  std::uint32_t used = 0;
+  for (int r = 0; r < rows; ++r) {
+    const std::uint32_t e = end[r];
+    for (std::uint32_t k = begin[r]; k < e; k += 8) {
+      __m256 d2 = _mm256_setzero_ps();
+      for (int a = 0; a < Dim; ++a) {
+        const __m256 d = _mm256_sub_ps(_mm256_loadu_ps(p[a] + k), centre[a]);
+        d2 = _mm256_add_ps(d2, _mm256_mul_ps(d, d));
+      }
+      const unsigned valid = e - k >= 8 ? 0xffu : (1u << (e - k)) - 1u;
+      unsigned inside = static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(d2, low, _CMP_LT_OQ))) & valid;
+      unsigned unsure =
+          static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(d2, high, _CMP_LT_OQ))) & valid & ~inside;
+      while (unsure) {  // rare: a candidate within a few millionths of the radius
+        const unsigned lane = static_cast<unsigned>(__builtin_ctz(unsure));
+        if (exact(context, k + lane)) inside |= 1u << lane;
+        unsure &= unsure - 1;
+      }
+      if (self - k < 8) inside &= ~(1u << (self - k));
+      const __m256i order = _mm256_load_si256(reinterpret_cast<const __m256i*>(kPack.lanes[inside].data()));
+      const __m256i index = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(k)), ramp);
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + used), _mm256_permutevar8x32_epi32(index, order));
+      used += static_cast<std::uint32_t>(__builtin_popcount(inside));
+    }
+  }
+  return used;
+}
+
+bool haveAvx2() {
+  static const bool have = __builtin_cpu_supports("avx2");
+  return have;
+}
+#endif
 }  // namespace
 
 template <int Dim>
@@ -175,6 +250,38 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
   const std::size_t n = x.size();
   out.offsets.assign(n + 1, 0);
 
+  // Particles in cell order are scanned eight at a time in single precision where the processor can
+  // (AVX2), with the few candidates within rounding of the radius settled in double precision: the same
+  // lists as the scalar scan, bit for bit.
+#ifdef MPSCAVE_AVX2_SCAN
+  // Up to kVectorRows cell rows a particle (the simulation's cells of half the radius give 25 in 3D).
+  constexpr int kVectorRows = 64;
+  const bool vector =
+      vectorScan_ && !indirect && haveAvx2() && std::pow(2 * reach + 1, Dim - 1) <= kVectorRows;
+  float lo2 = 0.0f, hi2 = 0.0f;
+  struct Exact {
+    const std::vector<Vec>* x;
+    Vec centre;
+    double r2;
+  };
+  if (vector) {
+    constexpr std::size_t kPad = 8;  // a row's last load of eight may reach past the last particle
+    for (int a = 0; a < Dim; ++a) scan_[a].resize(n + kPad, 0.0f);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
+      for (std::size_t i = range.begin(); i != range.end(); ++i)
+        for (int a = 0; a < Dim; ++a) scan_[a][i] = static_cast<float>(x[i][a] - lower_[a]);
+    });
+    // Each coordinate is off by at most half a unit in the last place of the grid's extent (2^-24 of it),
+    // a difference by twice that plus its own rounding, the sum of squares by a few units of 2^-24 of
+    // itself: 2^-20 of the extent and of the radius bounds them all, with room.
+    double extent = 0.0;
+    for (int a = 0; a < Dim; ++a) extent = std::max(extent, static_cast<double>(dims_[a]) * cellSize_);
+    const double margin = std::ldexp(extent + radius, -20);
+    lo2 = static_cast<float>(radius > margin ? (radius - margin) * (radius - margin) : 0.0);
+    hi2 = static_cast<float>((radius + margin) * (radius + margin));
+  }
+#endif
+
   // Lists the particles within the radius of particle i into `list` from index `used` on, cell row by cell
   // row (growing it as needed); returns the new end. Each candidate is written and the end advanced by
   // the comparison's result, without a branch: about a quarter pass, too unpredictable to branch on.
@@ -189,7 +296,42 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
       hi[a] = std::min<std::int64_t>(dims_[a] - 1, c + reach);
     }
     const auto self = static_cast<std::uint32_t>(i);
+#ifdef MPSCAVE_AVX2_SCAN
+    const float* planes[Dim];
+    float centre[Dim];
+    for (int a = 0; a < Dim; ++a) {
+      planes[a] = vector ? scan_[a].data() : nullptr;
+      centre[a] = vector ? scan_[a][i] : 0.0f;
+    }
+    const Exact exact{&x, xi, r2};
+    const ExactTest exactTest = [](const void* context, std::uint32_t k) {
+      const auto& c = *static_cast<const Exact*>(context);
+      return ((*c.x)[k] - c.centre).squaredNorm() < c.r2;
+    };
+#endif
     // Rows along axis 0 are contiguous in cell order: scan each row's cell range in one sweep.
+#ifdef MPSCAVE_AVX2_SCAN
+    if (vector) {
+      std::uint32_t begin[kVectorRows], end[kVectorRows];
+      int rows = 0;
+      std::uint32_t length = 0;
+      auto add = [&](std::int64_t base) {
+        begin[rows] = cellStart_[static_cast<std::size_t>(base + lo[0])];
+        end[rows] = cellStart_[static_cast<std::size_t>(base + hi[0] + 1)];
+        length += end[rows] - begin[rows];
+        ++rows;
+      };
+      if constexpr (Dim == 2) {
+        for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) add(cy * dims_[0]);
+      } else {
+        for (std::int64_t cz = lo[2]; cz <= hi[2]; ++cz)
+          for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) add((cz * dims_[1] + cy) * dims_[0]);
+      }
+      if (list.size() < used + length + 8) list.resize(2 * (used + length + 8));
+      return used + scanRowsAvx2<Dim>(planes, centre, lo2, hi2, begin, end, rows, self, list.data() + used,
+                                      exactTest, &exact);
+    }
+#endif
     auto row = [&](std::int64_t base) {
       const std::uint32_t b = cellStart_[static_cast<std::size_t>(base + lo[0])];
       const std::uint32_t e = cellStart_[static_cast<std::size_t>(base + hi[0] + 1)];

@@ -30,9 +30,11 @@ CellOrdered<Dim> inCellOrder(NeighbourGrid<Dim>& grid, const std::vector<Eigen::
 
 /// `moved`: the particles are moved by up to this far (m) after the sort and listed where they are then,
 /// out of cell order (as after the collisions, or for lists at the previous positions). `cellFraction`: the
-/// cell edge over the radius (the simulation's 0.52 searches two cells each way).
+/// cell edge over the radius (the simulation's 0.52 searches two cells each way). `vectorScan`: the grid
+/// may scan eight candidates at a time (where the processor has AVX2), or scans one at a time.
 template <int Dim>
-void checkAgainstBruteForce(int count, double moved = 0.0, double cellFraction = 1.0) {
+void checkAgainstBruteForce(int count, double moved = 0.0, double cellFraction = 1.0,
+                            bool vectorScan = true) {
   using Vec = Eigen::Matrix<double, Dim, 1>;
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -43,6 +45,7 @@ void checkAgainstBruteForce(int count, double moved = 0.0, double cellFraction =
   for (int i = 0; i < count; i += 7) type[i] = ParticleType::Dummy;  // dummies get no list of their own
   const double radius = 0.11;
   NeighbourGrid<Dim> grid(Vec::Zero(), Vec::Ones(), cellFraction * radius);
+  grid.setVectorScan(vectorScan);
   auto [sorted, sortedType] = inCellOrder(grid, x, type);
   std::uniform_real_distribution<double> shift(-moved, moved);
   for (auto& p : sorted)
@@ -82,8 +85,14 @@ TEST(NeighbourGrid, MatchesBruteForceWithCellsOfHalfTheRadius) {
   checkAgainstBruteForce<3>(3000, 0.0, 0.3);
 }
 
-TEST(NeighbourGrid, FindsLatticeNeighboursJustInsideTheRadius) {
-  // Pairs at a hair under the radius, along and across the cell rows, with the simulation's cells.
+TEST(NeighbourGrid, TheScalarScanMatchesBruteForceToo) {
+  checkAgainstBruteForce<2>(1500, 0.0, 0.52, false);
+  checkAgainstBruteForce<3>(3000, 0.0, 0.52, false);
+  checkAgainstBruteForce<3>(900, 0.055, 1.0, false);
+}
+
+/// Pairs at a hair under the radius, along and across the cell rows, with the simulation's cells.
+void checkLatticeJustInsideTheRadius(bool vectorScan) {
   using Vec = Eigen::Vector3d;
   const double l0 = 0.01, radius = 2.0 * l0 * (1.0 + 1e-9);
   std::vector<Vec> x;
@@ -91,6 +100,7 @@ TEST(NeighbourGrid, FindsLatticeNeighboursJustInsideTheRadius) {
     for (int j = 0; j < 12; ++j)
       for (int i = 0; i < 12; ++i) x.emplace_back(0.003 + i * l0, 0.003 + j * l0, 0.003 + k * l0);
   NeighbourGrid<3> grid(Vec::Zero(), Vec::Constant(0.13), 0.52 * radius);
+  grid.setVectorScan(vectorScan);
   const std::vector<ParticleType> type(x.size(), ParticleType::Fluid);
   const std::vector<Vec> sorted = inCellOrder(grid, x, type).x;
   NeighbourLists lists;
@@ -100,6 +110,16 @@ TEST(NeighbourGrid, FindsLatticeNeighboursJustInsideTheRadius) {
     for (std::size_t j = 0; j < sorted.size(); ++j)
       expected += j != i && (sorted[j] - sorted[i]).squaredNorm() < radius * radius;
     EXPECT_EQ(lists.offsets[i + 1] - lists.offsets[i], expected) << "particle " << i;
+  }
+}
+
+TEST(NeighbourGrid, FindsLatticeNeighboursJustInsideTheRadius) {
+  // Pairs at a hair under the radius, along and across the cell rows, with the simulation's cells: the
+  // vector scan's single precision cannot tell them from pairs a hair over, so it must ask double
+  // precision (and the scalar scan must agree).
+  for (bool vectorScan : {true, false}) {
+    SCOPED_TRACE(vectorScan ? "vector scan" : "scalar scan");
+    checkLatticeJustInsideTheRadius(vectorScan);
   }
 }
 

@@ -48,6 +48,10 @@ class NeighbourGrid {
 
   double cellSize() const { return cellSize_; }
 
+  /// Whether buildLists may scan eight candidates at a time (on by default; the lists are the same either
+  /// way, bit for bit, which the tests check by turning it off).
+  void setVectorScan(bool on) { vectorScan_ = on; }
+
  private:
   std::int64_t cellOf(const Vec& x) const;
   void bin(const std::vector<Vec>& x);
@@ -65,6 +69,8 @@ class NeighbourGrid {
   std::vector<std::uint8_t> cellHasFluid_, dilated_;
   std::vector<std::vector<std::uint32_t>> chunkLists_;  ///< per chunk of particles, reused step to step
   std::vector<std::size_t> chunkUsed_;                  ///< entries of each chunk's list in use
+  std::vector<float> scan_[Dim];  ///< coordinates relative to lower_, single precision, for the vector scan
+  bool vectorScan_ = true;
 };
 
 }  // namespace mpscave::sim
