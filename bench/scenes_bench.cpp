@@ -21,6 +21,7 @@
 #include "SceneGeometry.hpp"   // app/: the scene's meshes as solids
 #include "SurfaceCommand.hpp"  // app/: surfaceSettingsFor, the one mapping of /water_surface
 #include "mpscave/render/Surface.hpp"
+#include "mpscave/sim/NeighbourGrid.hpp"
 #include "mpscave/sim/Run.hpp"
 #include "mpscave/sim/Scene.hpp"
 #include "mpscave/sim/Simulation.hpp"
@@ -137,7 +138,9 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }
   std::printf(
-      "(%.2g simulated s of each scene, %d threads, a surface every 1/%g s; rendering not included)\n",
-      seconds, threads, fps);
+      "(%.2g simulated s of each scene, %d threads, a surface every 1/%g s; rendering not included; "
+      "neighbour "
+      "scan %s)\n",
+      seconds, threads, fps, sim::neighbourScanIsVectorised() ? "eight at a time (AVX2)" : "one at a time");
   return 0;
 }

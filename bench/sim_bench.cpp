@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "mpscave/sim/NeighbourGrid.hpp"
 #include "mpscave/sim/Run.hpp"
 #include "mpscave/sim/Scene.hpp"
 #include "mpscave/sim/Simulation.hpp"
@@ -103,7 +104,7 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "(ms per phase per step; Mpart-st/s = million fluid particle-steps per second; peak memory is the\n"
-      " process's so far; tolerance %.0e; measured after %.2f s of simulated collapse)\n",
-      tolerance, warmup);
+      " process's so far; tolerance %.0e; measured after %.2f s of simulated collapse; neighbour scan %s)\n",
+      tolerance, warmup, neighbourScanIsVectorised() ? "eight at a time (AVX2)" : "one at a time");
   return 0;
 }

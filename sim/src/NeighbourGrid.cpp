@@ -89,6 +89,14 @@ bool haveAvx2() {
 #endif
 }  // namespace
 
+bool neighbourScanIsVectorised() {
+#ifdef MPSCAVE_AVX2_SCAN
+  return haveAvx2();
+#else
+  return false;
+#endif
+}
+
 template <int Dim>
 NeighbourGrid<Dim>::NeighbourGrid(const Vec& lower, const Vec& upper, double cellSize)
     : lower_(lower), upper_(upper) {

@@ -19,6 +19,9 @@ struct NeighbourLists {
   }
 };
 
+/// Whether buildLists scans eight candidates at a time on this processor (AVX2), for benchmark reports.
+bool neighbourScanIsVectorised();
+
 template <int Dim>
 class NeighbourGrid {
  public:
