@@ -243,14 +243,27 @@ struct Operators {
   static GradientAndCorrection gradientAndCorrection(const std::vector<ParticleType>& type,
                                                      const std::vector<double>& phi, double phiRef,
                                                      Pairs pairs, double n0, TypeMask mask) {
-    Vec g = Vec::Zero();
-    Mat m = Mat::Zero();
+    // Entry by entry, the same products as g += (phi_j - phiRef) w/r^2 r and m += (w/r^2 r) r^T: the
+    // expression form made the compiler assemble each outer product on the stack in pieces of one width
+    // and read it back in another, a stall on every pair (half the correction's time, 3D).
+    double g[Dim] = {}, m[Dim][Dim] = {};
     for (const auto& q : pairs)
       if (maskOf(type[q.j]) & mask) {
-        g += (phi[q.j] - phiRef) * q.wOverR2 * q.r;
-        m += q.wOverR2 * q.r * q.r.transpose();
+        const double s = (phi[q.j] - phiRef) * q.wOverR2;
+        double wr[Dim];
+        for (int a = 0; a < Dim; ++a) {
+          g[a] += s * q.r[a];
+          wr[a] = q.wOverR2 * q.r[a];
+        }
+        for (int b = 0; b < Dim; ++b)
+          for (int a = 0; a < Dim; ++a) m[a][b] += wr[a] * q.r[b];
       }
-    return {g * (Dim / n0), m * (Dim / n0)};
+    GradientAndCorrection result;
+    for (int a = 0; a < Dim; ++a) {
+      result.gradient[a] = g[a] * (Dim / n0);
+      for (int b = 0; b < Dim; ++b) result.correction(a, b) = m[a][b] * (Dim / n0);
+    }
+    return result;
   }
 
   /// Velocity gradient tensor G_ab = d v_a / d x_b, MPS estimate (its trace is the MPS divergence).
