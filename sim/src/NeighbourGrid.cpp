@@ -304,22 +304,20 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
       hi[a] = std::min<std::int64_t>(dims_[a] - 1, c + reach);
     }
     const auto self = static_cast<std::uint32_t>(i);
-#ifdef MPSCAVE_AVX2_SCAN
-    const float* planes[Dim];
-    float centre[Dim];
-    for (int a = 0; a < Dim; ++a) {
-      planes[a] = vector ? scan_[a].data() : nullptr;
-      centre[a] = vector ? scan_[a][i] : 0.0f;
-    }
-    const Exact exact{&x, xi, r2};
-    const ExactTest exactTest = [](const void* context, std::uint32_t k) {
-      const auto& c = *static_cast<const Exact*>(context);
-      return ((*c.x)[k] - c.centre).squaredNorm() < c.r2;
-    };
-#endif
     // Rows along axis 0 are contiguous in cell order: scan each row's cell range in one sweep.
 #ifdef MPSCAVE_AVX2_SCAN
     if (vector) {
+      const float* planes[Dim];
+      float centre[Dim];
+      for (int a = 0; a < Dim; ++a) {
+        planes[a] = scan_[a].data();
+        centre[a] = scan_[a][i];
+      }
+      const Exact exact{&x, xi, r2};
+      const ExactTest exactTest = [](const void* context, std::uint32_t k) {
+        const auto& c = *static_cast<const Exact*>(context);
+        return ((*c.x)[k] - c.centre).squaredNorm() < c.r2;
+      };
       std::uint32_t begin[kVectorRows], end[kVectorRows];
       int rows = 0;
       std::uint32_t length = 0;
