@@ -139,8 +139,7 @@ int main(int argc, char** argv) {
     }
   std::printf(
       "(%.2g simulated s of each scene, %d threads, a surface every 1/%g s; rendering not included; "
-      "neighbour "
-      "scan %s)\n",
-      seconds, threads, fps, sim::neighbourScanIsVectorised() ? "eight at a time (AVX2)" : "one at a time");
+      "neighbour scan %s)\n",
+      seconds, threads, fps, sim::neighbourScanDescription());
   return 0;
 }

@@ -105,6 +105,6 @@ int main(int argc, char** argv) {
   std::printf(
       "(ms per phase per step; Mpart-st/s = million fluid particle-steps per second; peak memory is the\n"
       " process's so far; tolerance %.0e; measured after %.2f s of simulated collapse; neighbour scan %s)\n",
-      tolerance, warmup, neighbourScanIsVectorised() ? "eight at a time (AVX2)" : "one at a time");
+      tolerance, warmup, neighbourScanDescription());
   return 0;
 }

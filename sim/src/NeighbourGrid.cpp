@@ -89,12 +89,11 @@ bool haveAvx2() {
 #endif
 }  // namespace
 
-bool neighbourScanIsVectorised() {
+const char* neighbourScanDescription() {
 #ifdef MPSCAVE_AVX2_SCAN
-  return haveAvx2();
-#else
-  return false;
+  if (haveAvx2()) return "eight at a time (AVX2)";
 #endif
+  return "one at a time";
 }
 
 template <int Dim>

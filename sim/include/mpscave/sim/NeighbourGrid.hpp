@@ -19,8 +19,9 @@ struct NeighbourLists {
   }
 };
 
-/// Whether buildLists scans eight candidates at a time on this processor (AVX2), for benchmark reports.
-bool neighbourScanIsVectorised();
+/// How buildLists scans the candidates on this processor, for benchmark reports: "eight at a time (AVX2)"
+/// or "one at a time".
+const char* neighbourScanDescription();
 
 template <int Dim>
 class NeighbourGrid {
