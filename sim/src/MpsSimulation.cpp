@@ -217,6 +217,27 @@ class MpsSimulation final : public Simulation {
   void excludeClustersWithoutDirichlet(StepReport& report);
   void solve(StepReport& report);
   void correct(double dt);
+  /// The minimum-pressure gradient at fluid particle i, neighbour j's pressure as i sees it given by
+  /// pressureOf(pair).
+  template <class PressureOf>
+  Vec pressureGradient(std::size_t i, PairRange<Dim> nb, TypeMask mask, const PressureOf& pressureOf) const {
+    const bool corrected = scene_.gradient == GradientScheme::Corrected;
+    const double pMin = Ops::neighbourhoodMinimumOf(p_[i], type_, pressureOf, nb, mask);
+    // Corrective matrix (Khayyer & Gotoh 2011): exact for linear pressure fields in any particle
+    // arrangement. It removes the spurious shear force of the minimum-pressure term that makes fluid
+    // slide down along walls in still water, and gives surface particles their full support.
+    if (!corrected) return Ops::gradientOf(type_, pressureOf, pMin, nb, k_.n0Gradient, mask);
+    const auto [grad, c] = Ops::gradientAndCorrectionOf(type_, pressureOf, pMin, nb, k_.n0Gradient, mask);
+    return std::abs(c.determinant()) > kMinCorrectionDeterminant ? Vec(c.inverse() * grad) : grad;
+  }
+  /// Mirrored walls: the pressure fluid particle i gives its solid neighbour q.j, its own plus the
+  /// hydrostatic difference, and zero (the air's) where that would be negative: above the water, the
+  /// extrapolation would give the dry walls a suction that draws the water up along them.
+  double mirroredPressure(std::size_t i, const PairRef<Dim>& q) const {
+    return std::max(0.0, p_[i] + scene_.rho0 * gravity_.dot(q.r));
+  }
+  /// p_, with mirrored walls given the pressure their fluid neighbours see at them.
+  std::vector<double> pressureForOutput() const;
   void checkState() const;
   /// A fluid particle closer to a mesh's surface than the solid margin (a thin, fast sheet can pass
   /// between wall particles, which only repel through pressure and collision) is put back on the margin
@@ -264,6 +285,9 @@ class MpsSimulation final : public Simulation {
   NeighbourLists nb_;
   double listRadius_ = 0.0;
   bool listsBuilt_ = false;
+  // Mirrored walls (Scene::wallPressure) leave the system and read nothing: only the fluid is listed.
+  bool mirroredWalls_ = false;
+  TypeMask listCentres_ = kPressureTypes;
   std::vector<Vec> listPositions_;  // where the lists were built (viscous scenes)
   std::unique_ptr<PressureSolver> solver_;
 
@@ -334,6 +358,8 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
                                                0.5 * (reMax_ + predictedSkin_ * l0_));
   solver_ = makePressureSolver(scene.solver, scene.tolerance, scene.maxIterations);
   pairs_.oneWeight = reGrad_ == reLap_;
+  mirroredWalls_ = scene.wallPressure == WallPressure::Mirrored;
+  if (mirroredWalls_) listCentres_ = maskOf(ParticleType::Fluid);
   inflowTravel_.assign(scene.inflows.size(), l0_);  // the first layer is due when an inflow starts
   generateParticles(solids);
   computeWallDensity();
@@ -643,7 +669,7 @@ void MpsSimulation<Dim>::sortAndListNeighbours() {
   permute(xStar_, scratchVec_);
   permute(vStar_, scratchVec_);
   permute(driven_, scratchType2_);
-  grid_->buildLists(xStar_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall), true);
+  grid_->buildLists(xStar_, type_, listCentres_, listRadius_, nb_, maskOf(ParticleType::Wall), true);
   listsBuilt_ = true;
   if (scene_.nu > 0) listPositions_ = xStar_;
 }
@@ -658,7 +684,7 @@ bool MpsSimulation<Dim>::listForViscosity(bool particlesChanged) {
   }
   PhaseTimer timer(times_, PhaseTimes::Neighbours);
   listRadius_ = reLap_;
-  grid_->buildLists(x_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
+  grid_->buildLists(x_, type_, listCentres_, listRadius_, nb_, maskOf(ParticleType::Wall));
   return reusable;
 }
 
@@ -749,8 +775,8 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
   role_.resize(n);
   parallelFor(n, [&](std::size_t i) {
     role_[i] = Role::Excluded;
-    if (type_[i] == ParticleType::Dummy) {
-      n_[i] = n0;
+    if (type_[i] == ParticleType::Dummy || (mirroredWalls_ && type_[i] == ParticleType::Wall)) {
+      n_[i] = type_[i] == ParticleType::Wall ? wallDensity_[i] : n0;
       surface_[i] = 0;
       return;
     }
@@ -887,9 +913,22 @@ void MpsSimulation<Dim>::assemble(double dt) {
     double diagonal = diagonalShift;
     bool dirichlet = false;
     // Pairs come in increasing index order (cell order), so columns stay sorted.
+    double known = 0.0;  // mirrored walls' terms, moved to the right-hand side
     for (const auto& pair : laplacianPairs(i)) {
       const std::uint32_t j = pair.j;
       const double w = pair.w;
+      if (mirroredWalls_ && type_[j] != ParticleType::Fluid) {
+        // P_j - P_i = rho0 g.r_ij where that leaves P_j >= 0 (at the previous step's P_i); above the
+        // water, where it would not, the wall sees the air: P_j = 0, a Dirichlet neighbour.
+        const double hydrostatic = scene_.rho0 * gravity_.dot(xStar_[j] - xStar_[i]);
+        if (p_[i] + hydrostatic >= 0.0) {
+          known += c * w * hydrostatic;
+        } else {
+          diagonal += c * w;
+          dirichlet = true;
+        }
+        continue;
+      }
       if (role_[j] == Role::Excluded) continue;
       diagonal += c * w;
       if (row_[j] < 0) {  // Dirichlet neighbour: P = 0
@@ -904,7 +943,7 @@ void MpsSimulation<Dim>::assemble(double dt) {
     inner[diagonalAt] = static_cast<int>(r);
     value[diagonalAt] = diagonal;
     touchesDirichlet_[r] = dirichlet;
-    b_[static_cast<Eigen::Index>(r)] = -source_[i];
+    b_[static_cast<Eigen::Index>(r)] = -source_[i] + known;
     solution_[static_cast<Eigen::Index>(r)] = p_[i];  // warm start from the previous pressure
   });
 }
@@ -937,7 +976,6 @@ void MpsSimulation<Dim>::correct(double dt) {
   // V[n+1] = V* - (dt/rho0) grad P with the minimum-pressure gradient; U[n+1] = U* + dt (V[n+1] - V*).
   PhaseTimer timer(times_, PhaseTimes::Correction);
   const double scale = dt / scene_.rho0;
-  const bool corrected = scene_.gradient == GradientScheme::Corrected;
   dv_.assign(x_.size(), Vec::Zero());
   parallelFor(x_.size(), [&](std::size_t i) {
     if (type_[i] != ParticleType::Fluid || driven_[i]) {
@@ -946,17 +984,12 @@ void MpsSimulation<Dim>::correct(double dt) {
       return;
     }
     const PairRange<Dim> nb = pairs(i);
-    const double pMin = Ops::neighbourhoodMinimum(i, type_, p_, nb, kPressureTypes);
-    // Corrective matrix (Khayyer & Gotoh 2011): exact for linear pressure fields in any particle
-    // arrangement. It removes the spurious shear force of the minimum-pressure term that makes fluid
-    // slide down along walls in still water, and gives surface particles their full support.
-    if (corrected) {
-      const auto [grad, c] = Ops::gradientAndCorrection(type_, p_, pMin, nb, k_.n0Gradient, kPressureTypes);
-      dv_[i] =
-          -scale * (std::abs(c.determinant()) > kMinCorrectionDeterminant ? Vec(c.inverse() * grad) : grad);
-    } else {
-      dv_[i] = -scale * Ops::gradient(type_, p_, pMin, nb, k_.n0Gradient, kPressureTypes);
-    }
+    if (mirroredWalls_)
+      dv_[i] = -scale * pressureGradient(i, nb, kAllTypes, [&](const PairRef<Dim>& q) {
+        return type_[q.j] != ParticleType::Fluid ? mirroredPressure(i, q) : p_[q.j];
+      });
+    else
+      dv_[i] = -scale * pressureGradient(i, nb, kPressureTypes, Ops::phiAt(p_));
   });
   if (scene_.densityEstimate == DensityEstimate::Deformation) {
     // Carry the density through the correction: Rho[n+1] = Rho* / det(I + dt grad V'), V' = V[n+1] - V*.
@@ -1018,7 +1051,7 @@ StepReport MpsSimulation<Dim>::step(double limit) {
     if (reMax_ + 2.0 * moved > listRadius_) {
       PhaseTimer timer(times_, PhaseTimes::Neighbours);
       listRadius_ = reMax_ + 2.0 * moved + 0.01 * l0_;
-      grid_->buildLists(xStar_, type_, kPressureTypes, listRadius_, nb_, maskOf(ParticleType::Wall));
+      grid_->buildLists(xStar_, type_, listCentres_, listRadius_, nb_, maskOf(ParticleType::Wall));
       if (scene_.nu > 0) listPositions_ = xStar_;
       report.neighbourListRebuilt = skinShort = true;
     }
@@ -1052,12 +1085,13 @@ Snapshot MpsSimulation<Dim>::snapshot() const {
   s.positions.assign(n, Eigen::Vector3f::Zero());
   s.velocities.assign(n, Eigen::Vector3f::Zero());
   s.types.resize(n);
-  auto& pressure = s.fields["pressure"];
+  auto& pressureField = s.fields["pressure"];
   auto& density = s.fields["number_density"];
   auto& surface = s.fields["surface"];
-  pressure.resize(n);
+  pressureField.resize(n);
   density.resize(n);
   surface.resize(n);
+  const std::vector<double> pressure = pressureForOutput();
   // Particle-id order (ids grow as inflows add particles; outflows leave gaps).
   std::vector<std::uint32_t> byId(n);
   for (std::size_t i = 0; i < n; ++i) byId[i] = static_cast<std::uint32_t>(i);
@@ -1067,11 +1101,31 @@ Snapshot MpsSimulation<Dim>::snapshot() const {
     s.positions[k].head<Dim>() = x_[i].template cast<float>();
     s.velocities[k].head<Dim>() = v_[i].template cast<float>();
     s.types[k] = type_[i];
-    pressure[k] = static_cast<float>(p_[i]);
+    pressureField[k] = static_cast<float>(pressure[i]);
     density[k] = static_cast<float>(n_[i] / k_.n0Gradient);
     surface[k] = surface_[i];
   }
   return s;
+}
+
+template <int Dim>
+std::vector<double> MpsSimulation<Dim>::pressureForOutput() const {
+  std::vector<double> p = p_;  // 0 at mirrored walls, which are never unknowns
+  // Mirrored walls have no pressure of their own: show the mean of what their fluid neighbours gave them
+  // in the last step, weighted by w (Adami et al. 2012's wall pressure), from the last step's pairs.
+  if (!mirroredWalls_ || pairCount_.size() != x_.size()) return p;
+  std::vector<double> weight(x_.size(), 0.0);
+  for (std::size_t i = 0; i < x_.size(); ++i) {
+    if (type_[i] != ParticleType::Fluid) continue;
+    for (const auto& q : pairs(i))
+      if (type_[q.j] != ParticleType::Fluid) {
+        p[q.j] += q.wGradient * mirroredPressure(i, q);
+        weight[q.j] += q.wGradient;
+      }
+  }
+  for (std::size_t j = 0; j < x_.size(); ++j)
+    if (weight[j] > 0.0) p[j] /= weight[j];
+  return p;
 }
 
 template <int Dim>

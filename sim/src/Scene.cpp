@@ -158,6 +158,17 @@ const std::vector<Section>& schema() {
             kInf,
             false,
             {"clamp", "keep"}},
+           {"walls",
+            Kind::Word,
+            "",
+            "\"solved\"",
+            "Wall particles' pressure: solved (unknowns of the system, like the fluid's) or mirrored (a fluid "
+            "particle gives its wall and dummy neighbours its own pressure plus the hydrostatic difference "
+            "rho0 g.r, zero where that is negative: a Neumann wall; solids leave the system; README, Walls).",
+            -kInf,
+            kInf,
+            false,
+            {"solved", "mirrored"}},
        }},
       {"/kernel",
        "Influence radii of the MPS operators, in units of l0.",
@@ -507,6 +518,20 @@ Side sideFromWord(const std::string& w) {
   return m.at(w);
 }
 
+/// Solid layers (wall + dummy) a tank or mesh needs. Solved walls are unknowns and need their full number
+/// density: layers reaching the Laplacian radius. Mirrored walls only complete the fluid's number density:
+/// the first fluid layer, l0 in front of the first wall layer, reaches re_gradient - 1 l0 past it.
+void checkSolidLayers(const Scene& s, int layers, const std::string& file, const std::string& pointer) {
+  const bool mirrored = s.wallPressure == WallPressure::Mirrored;
+  const double needed = mirrored ? s.reGradient - 1.0 : s.reLaplacian;
+  if (layers * 1.0 >= needed) return;
+  std::ostringstream m;
+  m << "wall_layers + dummy_layers must reach "
+    << (mirrored ? "re_gradient - 1 l0 (" : "the Laplacian radius (") << needed << " l0) so that "
+    << (mirrored ? "the fluid next to the walls sees" : "wall particles see") << " full number density";
+  throw InputError(file, pointer, m.str());
+}
+
 }  // namespace
 
 Scene parseScene(const std::string& jsonText, const std::string& file) {
@@ -565,6 +590,7 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
     s.compressibility = r.number("compressibility");
     s.negativePressure = r.word("negative") == "keep" ? NegativePressure::Keep : NegativePressure::Clamp;
     s.gradient = r.word("gradient") == "standard" ? GradientScheme::Standard : GradientScheme::Corrected;
+    s.wallPressure = r.word("walls") == "mirrored" ? WallPressure::Mirrored : WallPressure::Solved;
   }
   {
     const SectionReader r(root.value("kernel", emptyObject()), "/kernel", section("/kernel"), file, dim);
@@ -620,11 +646,7 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
     }
     t.wallLayers = r.integer("wall_layers");
     t.dummyLayers = r.integer("dummy_layers");
-    if ((t.wallLayers + t.dummyLayers) * 1.0 < s.reLaplacian)
-      throw InputError(file, "/tank/dummy_layers",
-                       "wall_layers + dummy_layers must reach the Laplacian radius (" +
-                           std::to_string(s.reLaplacian) +
-                           " l0) so that wall particles see full number density");
+    checkSolidLayers(s, t.wallLayers + t.dummyLayers, file, "/tank/dummy_layers");
     s.tank = t;
   }
   auto forEach = [&](const char* key, const char* sectionName, auto&& f) {
@@ -698,10 +720,7 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
       }
       m.wallLayers = r.integer("wall_layers");
       m.dummyLayers = r.integer("dummy_layers");
-      if ((m.wallLayers + m.dummyLayers) * 1.0 < s.reLaplacian)
-        throw InputError(file, ptr + "/dummy_layers",
-                         "wall_layers + dummy_layers must reach the Laplacian radius (" +
-                             std::to_string(s.reLaplacian) + " l0)");
+      checkSolidLayers(s, m.wallLayers + m.dummyLayers, file, ptr + "/dummy_layers");
       s.meshes.push_back(m);
     });
   }

@@ -11,9 +11,10 @@
 
 using namespace mpscave::sim;
 
+namespace {
 
-TEST(DamBreak2d, SurgeFrontFollowsMartinMoyce) {
-  const Scene scene = test::shippedScene("dam_break_2d.json");
+/// Runs `scene` (the dam break's geometry) past T = 3 and checks its surge front against the experiment.
+void expectFrontFollowsMartinMoyce(const Scene& scene, const char* label) {
   const double a = scene.fluid.at(0).box.max[0] - scene.fluid.at(0).box.min[0];
   const double wall = scene.fluid.at(0).box.min[0];
   const double timeScale = std::sqrt(2.0 * -scene.gravity[1] / a);  // T = t * timeScale
@@ -40,14 +41,29 @@ TEST(DamBreak2d, SurgeFrontFollowsMartinMoyce) {
                 zs[std::lower_bound(ts.begin(), ts.end(), t) - ts.begin()], bestShift,
                 zs[std::lower_bound(ts.begin(), ts.end(), t + bestShift) - ts.begin()]);
   std::printf(
-      "dam break 2D: mean |Z_sim/Z_exp - 1| = %.1f %% unshifted, %.1f %% with the fitted shift dT = %+.3f\n",
-      100 * unshifted, 100 * best, bestShift);
-  RecordProperty("unshifted_error_percent", std::to_string(100 * unshifted));
-  RecordProperty("shifted_error_percent", std::to_string(100 * best));
-  RecordProperty("fitted_shift", std::to_string(bestShift));
+      "dam break 2D, %s: mean |Z_sim/Z_exp - 1| = %.1f %% unshifted, %.1f %% with the fitted shift dT = "
+      "%+.3f\n",
+      label, 100 * unshifted, 100 * best, bestShift);
+  ::testing::Test::RecordProperty("unshifted_error_percent", std::to_string(100 * unshifted));
+  ::testing::Test::RecordProperty("shifted_error_percent", std::to_string(100 * best));
+  ::testing::Test::RecordProperty("fitted_shift", std::to_string(bestShift));
   // The simulation leads the experiment (its gate release): one fitted shift |dT| <= 0.35 brings it within 5
   // %.
   EXPECT_LE(best, 0.05);
   EXPECT_LE(std::abs(bestShift), 0.35);
   EXPECT_LT(bestShift, 0.0) << "the simulation is expected to lead, not lag, the experiment";
+}
+
+}  // namespace
+
+TEST(DamBreak2d, SurgeFrontFollowsMartinMoyce) {
+  expectFrontFollowsMartinMoyce(test::shippedScene("dam_break_2d.json"), "walls solved");
+}
+
+// The room scenes' wall model (README, Walls): the same flow with the walls' pressure mirrored from the
+// fluid (measured: 16.3 % unshifted, 1.8 % after dT = -0.28; solved walls 18.0 %, 1.5 %, dT = -0.32).
+TEST(DamBreak2d, SurgeFrontFollowsMartinMoyceWithMirroredWalls) {
+  Scene scene = test::shippedScene("dam_break_2d.json");
+  scene.wallPressure = WallPressure::Mirrored;
+  expectFrontFollowsMartinMoyce(scene, "walls mirrored");
 }

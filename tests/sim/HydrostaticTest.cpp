@@ -96,20 +96,25 @@ namespace {
 /// Mean pressure of the bottom fluid layer (z < l0) from 0.5 s on, the fluid particles past the first
 /// wall layer at any output, the deepest one past the walls' surface, and whether the run completed: still
 /// water 0.5 m deep in a 1.5 x 1.5 m tank at the room scenes' resolution (l0 = 0.1 m, Laplacian radius 2.1
-/// l0, nu = 0).
+/// l0, nu = 0), with the walls' pressure `walls` ("solved" or "mirrored").
 struct StillWater3d {
   double bottomPressure = 0.0;
   std::size_t outside = 0;
   float deepest = -1.0f;  ///< the furthest a fluid particle came past the walls' surface, m
+  float highest = 0.0f;   ///< the highest a fluid particle came from 0.5 s on, m
+  double bottomHeight = 0.0;   ///< mean height of the bottom fluid layer from 0.5 s on, m
+  double floorPressure = 0.0;  ///< mean output pressure of the floor's first wall layer (z = -0.05 m), Pa
   bool completed = false;
 };
 
-StillWater3d stillWater3d(int wallLayers, int dummyLayers, double maxDt) {
+StillWater3d stillWater3d(int wallLayers, int dummyLayers, double maxDt,
+                          const std::string& walls = "solved") {
   const std::string text = R"({
     "format": "mpscave-scene", "version": 1, "dimension": 3, "l0": 0.1, "nu": 0,
     "time": {"end": 1.5, "output_interval": 0.1, "courant": 0.2, "max_dt": )" +
                            std::to_string(maxDt) + R"(},
-    "pressure": {"tolerance": 1e-4},
+    "pressure": {"tolerance": 1e-4, "walls": ")" +
+                           walls + R"("},
     "kernel": {"re_gradient": 2.1, "re_laplacian": 2.1},
     "tank": {"min": [0, 0, 0], "max": [1.5, 1.5, 1.0], "open": ["top"], "wall_layers": )" +
                            std::to_string(wallLayers) + R"(, "dummy_layers": )" +
@@ -120,15 +125,21 @@ StillWater3d stillWater3d(int wallLayers, int dummyLayers, double maxDt) {
   const Scene scene = parseScene(text, "still_water_3d.json");
   auto sim = Simulation::create(scene);
   StillWater3d r;
-  double sum = 0.0;
+  double sum = 0.0, heightSum = 0.0, floorSum = 0.0;
   int samples = 0;
   RunCallbacks callbacks;
   callbacks.onOutput = [&](const Simulation& current, const StepReport&) {
     const Snapshot s = current.snapshot();
     const auto& p = s.fields.at("pressure");
-    double bottom = 0.0;
-    int count = 0;
+    double bottom = 0.0, height = 0.0, floor = 0.0;
+    int count = 0, floorCount = 0;
     for (std::size_t i = 0; i < s.size(); ++i) {
+      const Eigen::Vector3f& xi = s.positions[i];
+      if (s.types[i] == ParticleType::Wall && xi[2] < 0.0f && xi[2] > -0.1f && xi[0] > 0.2f && xi[0] < 1.3f &&
+          xi[1] > 0.2f && xi[1] < 1.3f) {
+        floor += p[i];
+        ++floorCount;
+      }
       if (s.types[i] != ParticleType::Fluid) continue;
       const Eigen::Vector3f x = s.positions[i];
       // Past the first wall layer's centres (l0/2 behind the walls' surface).
@@ -136,11 +147,17 @@ StillWater3d stillWater3d(int wallLayers, int dummyLayers, double maxDt) {
       r.deepest = std::max({r.deepest, -x[0], -x[1], -x[2], x[0] - 1.5f, x[1] - 1.5f});
       if (x[2] < 0.1f) {
         bottom += p[i];
+        height += x[2];
         ++count;
       }
     }
+    if (current.time() >= 0.5 - 1e-9)
+      for (std::size_t i = 0; i < s.size(); ++i)
+        if (s.types[i] == ParticleType::Fluid) r.highest = std::max(r.highest, s.positions[i][2]);
     if (current.time() >= 0.5 - 1e-9 && count > 0) {
       sum += bottom / count;
+      heightSum += height / count;
+      floorSum += floorCount ? floor / floorCount : 0.0;
       ++samples;
     }
   };
@@ -150,6 +167,8 @@ StillWater3d stillWater3d(int wallLayers, int dummyLayers, double maxDt) {
   } catch (const SimulationFailure&) {
   }
   r.bottomPressure = samples ? sum / samples : 0.0;
+  r.bottomHeight = samples ? heightSum / samples : 0.0;
+  r.floorPressure = samples ? floorSum / samples : 0.0;
   return r;
 }
 
@@ -175,4 +194,33 @@ TEST(Hydrostatic, OneWallLayerIn3dGivesTheBottomPressureOfTwoAndHoldsTheWaterAtT
   EXPECT_NEAR(one.bottomPressure / two.bottomPressure, 1.0, 0.015);
   EXPECT_NEAR(oneLargeStep.bottomPressure / two.bottomPressure, 1.0, 0.015);
   EXPECT_EQ(two.outside + one.outside + oneLargeStep.outside, 0u);
+}
+
+// Mirrored walls (the room scenes' model, README, Walls) with one wall and one dummy layer, as the rooms
+// have them: the bottom pressure of solved walls (measured 3,910 and 3,970 Pa against 3,968), and the water
+// stays inside the first wall layer at the largest step. Before the mirrored pressure was held at zero
+// above the water (the hydrostatic extrapolation gave the dry walls there a suction), the water crept up
+// the tank's walls and corners (43 particles above the surface's layer by 1.5 s).
+TEST(Hydrostatic, MirroredWallsGiveTheBottomPressureOfSolvedWallsAndHoldTheWater) {
+  const StillWater3d solved = stillWater3d(2, 1, 0.01);
+  const StillWater3d mirrored = stillWater3d(1, 1, 0.01, "mirrored");
+  const StillWater3d mirroredLargeStep = stillWater3d(1, 1, 0.02, "mirrored");
+  ASSERT_TRUE(solved.completed && mirrored.completed && mirroredLargeStep.completed);
+  // The floor's wall layer: the bottom layer's pressure carried down to its centres (z = -0.05 m).
+  const double floorExpected = mirrored.bottomPressure + 1000 * 9.81 * (mirrored.bottomHeight + 0.05);
+  std::printf(
+      "3D still water, bottom layer pressure: solved walls %.0f Pa, mirrored %.0f Pa (%.0f Pa at 0.02 s); "
+      "deepest past the walls' surface %.3f, %.3f m; highest above the still surface %.3f, %.3f m; the "
+      "floor's wall layer shows %.0f Pa (hydrostatic below the bottom layer: %.0f Pa; solved walls %.0f "
+      "Pa)\n",
+      solved.bottomPressure, mirrored.bottomPressure, mirroredLargeStep.bottomPressure, mirrored.deepest,
+      mirroredLargeStep.deepest, mirrored.highest, mirroredLargeStep.highest, mirrored.floorPressure,
+      floorExpected, solved.floorPressure);
+  EXPECT_NEAR(mirrored.bottomPressure / solved.bottomPressure, 1.0, 0.02);
+  EXPECT_NEAR(mirroredLargeStep.bottomPressure / solved.bottomPressure, 1.0, 0.02);
+  EXPECT_EQ(mirrored.outside + mirroredLargeStep.outside, 0u);
+  // No particle climbs a layer above the surface (the top layer's centres are at 0.45 m).
+  EXPECT_LT(std::max(mirrored.highest, mirroredLargeStep.highest), 0.5f);
+  // The walls' output pressure (what the fluid gives them) continues the water's hydrostatic pressure.
+  EXPECT_NEAR(mirrored.floorPressure / floorExpected, 1.0, 0.02);
 }

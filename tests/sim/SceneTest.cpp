@@ -118,6 +118,28 @@ TEST(Scene, FluidOverlappingAWall) {
   EXPECT_NE(message.find("overlaps the solid box /obstacles/0"), std::string::npos);
 }
 
+// Solid layers: solved walls need the Laplacian radius (3.1 l0 by default), mirrored walls only
+// re_gradient - 1 (1.1 l0), so two layers serve them and one does not.
+TEST(Scene, SolidLayersFollowTheWallModel) {
+  const std::string twoLayers = "\"wall_layers\": 1, \"dummy_layers\": 1";
+  const std::string oneLayer = "\"wall_layers\": 1, \"dummy_layers\": 0";
+  const auto tank = [&](const std::string& layers, const std::string& walls) {
+    std::string s = edited("\"max\": [0.2, 0.2]}", "\"max\": [0.2, 0.2], " + layers + "}");
+    const auto at = s.find("\"time\"");
+    return s.insert(at, "\"pressure\": {\"walls\": \"" + walls + "\"}, ");
+  };
+  const auto [pointer, message] = errorOf(tank(twoLayers, "solved"));
+  EXPECT_EQ(pointer, "/tank/dummy_layers");
+  EXPECT_NE(message.find("the Laplacian radius (3.1 l0)"), std::string::npos) << message;
+  const Scene mirrored = parseScene(tank(twoLayers, "mirrored"), "ok.json");
+  EXPECT_EQ(mirrored.wallPressure, WallPressure::Mirrored);
+  EXPECT_EQ(parseScene(kValid, "ok.json").wallPressure, WallPressure::Solved);
+  const auto [onePointer, oneMessage] = errorOf(tank(oneLayer, "mirrored"));
+  EXPECT_EQ(onePointer, "/tank/dummy_layers");
+  EXPECT_NE(oneMessage.find("re_gradient - 1 l0 (1.1 l0)"), std::string::npos) << oneMessage;
+  EXPECT_EQ(errorOf(tank(twoLayers, "ghost")).first, "/pressure/walls");
+}
+
 TEST(Scene, NotJsonAndMissingFile) {
   EXPECT_EQ(errorOf("{ not json").first, "");
   try {

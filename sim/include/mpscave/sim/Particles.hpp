@@ -169,6 +169,11 @@ struct Operators {
   using Mat = Eigen::Matrix<double, Dim, Dim>;
   using Pairs = PairRange<Dim>;
 
+  /// phi_j read from a per-particle array: what the gradient operators read unless told otherwise.
+  static auto phiAt(const std::vector<double>& phi) {
+    return [&phi](const PairRef<Dim>& q) { return phi[q.j]; };
+  }
+
   /// Writes the pairs of i among `candidates` within each radius to `out`'s two lists from index `at` on
   /// (in candidate order; `out` has room for all candidates); returns how many. Radii in m;
   /// out.oneWeight requires reGradient == reLaplacian (one list).
@@ -211,18 +216,30 @@ struct Operators {
   /// the neighbourhood minimum for the minimum-pressure gradient.
   static Vec gradient(const std::vector<ParticleType>& type, const std::vector<double>& phi, double phiRef,
                       Pairs pairs, double n0, TypeMask mask) {
+    return gradientOf(type, phiAt(phi), phiRef, pairs, n0, mask);
+  }
+  /// The same with phi_j = phiOf(pair).
+  template <class PhiOf>
+  static Vec gradientOf(const std::vector<ParticleType>& type, const PhiOf& phiOf, double phiRef, Pairs pairs,
+                        double n0, TypeMask mask) {
     Vec g = Vec::Zero();
     for (const auto& q : pairs)
-      if (maskOf(type[q.j]) & mask) g += (phi[q.j] - phiRef) * q.wOverR2 * q.r;
+      if (maskOf(type[q.j]) & mask) g += (phiOf(q) - phiRef) * q.wOverR2 * q.r;
     return g * (Dim / n0);
   }
 
   /// Smallest phi among i and its neighbours in `mask` within the gradient radius.
   static double neighbourhoodMinimum(std::size_t i, const std::vector<ParticleType>& type,
                                      const std::vector<double>& phi, Pairs pairs, TypeMask mask) {
-    double m = phi[i];
+    return neighbourhoodMinimumOf(phi[i], type, phiAt(phi), pairs, mask);
+  }
+  /// The same with phi_j = phiOf(pair) (a neighbour's value as particle i sees it) and phi_i = phiSelf.
+  template <class PhiOf>
+  static double neighbourhoodMinimumOf(double phiSelf, const std::vector<ParticleType>& type,
+                                       const PhiOf& phiOf, Pairs pairs, TypeMask mask) {
+    double m = phiSelf;
     for (const auto& q : pairs)
-      if (maskOf(type[q.j]) & mask) m = std::min(m, phi[q.j]);
+      if (maskOf(type[q.j]) & mask) m = std::min(m, phiOf(q));
     return m;
   }
 
@@ -243,13 +260,20 @@ struct Operators {
   static GradientAndCorrection gradientAndCorrection(const std::vector<ParticleType>& type,
                                                      const std::vector<double>& phi, double phiRef,
                                                      Pairs pairs, double n0, TypeMask mask) {
+    return gradientAndCorrectionOf(type, phiAt(phi), phiRef, pairs, n0, mask);
+  }
+  /// The same with phi_j = phiOf(pair).
+  template <class PhiOf>
+  static GradientAndCorrection gradientAndCorrectionOf(const std::vector<ParticleType>& type,
+                                                       const PhiOf& phiOf, double phiRef, Pairs pairs,
+                                                       double n0, TypeMask mask) {
     // Entry by entry, the same products as g += (phi_j - phiRef) w/r^2 r and m += (w/r^2 r) r^T: the
     // expression form made the compiler assemble each outer product on the stack in pieces of one width
     // and read it back in another, a stall on every pair (half the correction's time, 3D).
     double g[Dim] = {}, m[Dim][Dim] = {};
     for (const auto& q : pairs)
       if (maskOf(type[q.j]) & mask) {
-        const double s = (phi[q.j] - phiRef) * q.wOverR2;
+        const double s = (phiOf(q) - phiRef) * q.wOverR2;
         double wr[Dim];
         for (int a = 0; a < Dim; ++a) {
           g[a] += s * q.r[a];

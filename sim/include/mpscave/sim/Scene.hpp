@@ -15,6 +15,10 @@ enum class DensityEstimate { NumberDensity, Deformation };          ///< Rho* fr
 enum class SolverKind { DeflatedCg, Iccg, Cholmod };
 enum class TimeStepMode { Fixed, Adaptive };
 enum class NegativePressure { Clamp, Keep };
+/// Wall particles' pressure: an unknown of the system (Koshizuka & Oka) or, seen from each fluid
+/// neighbour, its own pressure plus the hydrostatic difference, not below zero (a Neumann wall, dP/dn =
+/// rho0 g.n; walls and dummies alike).
+enum class WallPressure { Solved, Mirrored };
 enum class GradientScheme {
   Corrected,
   Standard
@@ -115,6 +119,7 @@ struct Scene {
   double compressibility = 0.0;  ///< alpha, 1/Pa (Ikeda et al. 2001)
   NegativePressure negativePressure = NegativePressure::Clamp;
   GradientScheme gradient = GradientScheme::Corrected;
+  WallPressure wallPressure = WallPressure::Solved;
 
   // Operators and boundary conditions, lengths in units of l0
   double reGradient = 2.1;
