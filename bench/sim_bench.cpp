@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
   double tolerance = 1e-6;
   double warmup = 0.05;
   std::vector<std::string> solvers{"deflated-cg"};
+  std::vector<std::string> walls{"solved"};
   app.add_option("--threads", threadCounts, "Thread counts to run")->delimiter(',');
   app.add_option("--steps", steps, "Measured steps per case (3D uses a quarter)");
   app.add_option("--only", only, "2d or 3d");
@@ -58,6 +59,10 @@ int main(int argc, char** argv) {
   app.add_option("--solver", solvers, "Pressure solvers to compare side by side: deflated-cg, iccg, cholmod")
       ->delimiter(',')
       ->check(CLI::IsMember(solverWords()));
+  app.add_option("--walls", walls,
+                 "Wall models to compare side by side: solved (the scenes' own), mirrored (README, Walls)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"solved", "mirrored"}));
   CLI11_PARSE(app, argc, argv);
 
   std::vector<Case> cases;
@@ -66,41 +71,43 @@ int main(int argc, char** argv) {
   if (only != "2d")
     for (double n : {10000.0, 22000.0, 50000.0}) cases.push_back({"dam_break_3d.json", 3, n});
 
-  std::printf("%-4s %-11s %7s %7s %3s %9s %11s %6s |", "dim", "solver", "fluid", "total", "thr", "ms/step",
-              "Mpart-st/s", "iters");
+  std::printf("%-4s %-11s %-8s %7s %7s %3s %9s %11s %6s |", "dim", "solver", "walls", "fluid", "total", "thr",
+              "ms/step", "Mpart-st/s", "iters");
   for (int p = 0; p < PhaseTimes::Count; ++p) std::printf(" %9.9s", PhaseTimes::name(p));
   std::printf(" | %8s\n", "peak MiB");
   for (const Case& c : cases) {
     for (const std::string& solver : solvers)
-      for (int threads : threadCounts) {
-        tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
-                                  static_cast<std::size_t>(threads));
-        Scene scene = loadScene(std::string(MPSCAVE_ASSETS) + "/scenes/" + c.scene);
-        scene.l0 = spacingFor(scene, c.fluidTarget);
-        scene.tolerance = tolerance;
-        scene.solver = solverKindFromWord(solver);
-        auto sim = Simulation::create(scene);
-        runSimulation(*sim, warmup, {});
-        const PhaseTimes before = sim->phaseTimes();
-        const int measured = c.dimension == 3 ? std::max(10, steps / 4) : steps;
-        long long iterations = 0;
-        const auto start = std::chrono::steady_clock::now();
-        for (int k = 0; k < measured; ++k) iterations += sim->step().solverIterations;
-        const double seconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        const double fluid = static_cast<double>(sim->particleCount(ParticleType::Fluid));
-        const std::size_t total = sim->particleCount(ParticleType::Fluid) +
-                                  sim->particleCount(ParticleType::Wall) +
-                                  sim->particleCount(ParticleType::Dummy);
-        std::printf("%-4s %-11s %7.0f %7zu %3d %9.3f %11.3f %6.1f |", c.dimension == 2 ? "2D" : "3D",
-                    solver.c_str(), fluid, total, threads, 1e3 * seconds / measured,
-                    fluid * measured / seconds / 1e6, static_cast<double>(iterations) / measured);
-        const PhaseTimes& after = sim->phaseTimes();
-        for (int p = 0; p < PhaseTimes::Count; ++p)
-          std::printf(" %9.3f", 1e3 * (after.seconds[p] - before.seconds[p]) / measured);
-        std::printf(" | %8.1f\n", peakMemoryMiB());
-        std::fflush(stdout);
-      }
+      for (const std::string& wallModel : walls)
+        for (int threads : threadCounts) {
+          tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                                    static_cast<std::size_t>(threads));
+          Scene scene = loadScene(std::string(MPSCAVE_ASSETS) + "/scenes/" + c.scene);
+          scene.l0 = spacingFor(scene, c.fluidTarget);
+          scene.tolerance = tolerance;
+          scene.solver = solverKindFromWord(solver);
+          scene.wallPressure = wallModel == "mirrored" ? WallPressure::Mirrored : WallPressure::Solved;
+          auto sim = Simulation::create(scene);
+          runSimulation(*sim, warmup, {});
+          const PhaseTimes before = sim->phaseTimes();
+          const int measured = c.dimension == 3 ? std::max(10, steps / 4) : steps;
+          long long iterations = 0;
+          const auto start = std::chrono::steady_clock::now();
+          for (int k = 0; k < measured; ++k) iterations += sim->step().solverIterations;
+          const double seconds =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          const double fluid = static_cast<double>(sim->particleCount(ParticleType::Fluid));
+          const std::size_t total = sim->particleCount(ParticleType::Fluid) +
+                                    sim->particleCount(ParticleType::Wall) +
+                                    sim->particleCount(ParticleType::Dummy);
+          std::printf("%-4s %-11s %-8s %7.0f %7zu %3d %9.3f %11.3f %6.1f |", c.dimension == 2 ? "2D" : "3D",
+                      solver.c_str(), wallModel.c_str(), fluid, total, threads, 1e3 * seconds / measured,
+                      fluid * measured / seconds / 1e6, static_cast<double>(iterations) / measured);
+          const PhaseTimes& after = sim->phaseTimes();
+          for (int p = 0; p < PhaseTimes::Count; ++p)
+            std::printf(" %9.3f", 1e3 * (after.seconds[p] - before.seconds[p]) / measured);
+          std::printf(" | %8.1f\n", peakMemoryMiB());
+          std::fflush(stdout);
+        }
   }
   std::printf(
       "(ms per phase per step; Mpart-st/s = million fluid particle-steps per second; peak memory is the\n"
