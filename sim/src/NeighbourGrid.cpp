@@ -108,6 +108,15 @@ void NeighbourGrid<Dim>::setCellSize(double cellSize) {
   for (int a = 0; a < Dim; ++a)
     dims_[a] = std::max<std::int64_t>(
         1, static_cast<std::int64_t>(std::ceil((upper_[a] - lower_[a]) / cellSize)) + 1);
+  stride_[0] = 1;
+  if constexpr (Dim == 2) {
+    stride_[1] = dims_[0];
+  } else {
+    slowAxis_ = dims_[1] > dims_[2] ? 1 : 2;
+    middleAxis_ = 3 - slowAxis_;
+    stride_[middleAxis_] = dims_[0];
+    stride_[slowAxis_] = dims_[0] * dims_[middleAxis_];
+  }
   sortedCells_.clear();
 }
 
@@ -123,10 +132,10 @@ bool NeighbourGrid<Dim>::contains(const Vec& x) const {
 template <int Dim>
 std::int64_t NeighbourGrid<Dim>::cellOf(const Vec& x) const {
   std::int64_t cell = 0;
-  for (int a = Dim - 1; a >= 0; --a) {
+  for (int a = 0; a < Dim; ++a) {
     const auto c = static_cast<std::int64_t>((x[a] - lower_[a]) / cellSize_);
     assert(c >= 0 && c < dims_[a] && "NeighbourGrid::cellOf: position outside the grid");
-    cell = cell * dims_[a] + c;
+    cell += c * stride_[a];
   }
   return cell;
 }
@@ -199,7 +208,7 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
         lo[a] = std::max<std::int64_t>(0, static_cast<std::int64_t>((low[a] - lower_[a]) / cellSize_) - grow);
         hi[a] = std::min<std::int64_t>(dims_[a] - 1,
                                        static_cast<std::int64_t>((high[a] - lower_[a]) / cellSize_) + grow);
-        stride[a] = a == 0 ? 1 : stride[a - 1] * dims_[a - 1];
+        stride[a] = stride_[a];
       }
       auto extent = [&](int a) { return hi[a] - lo[a] + 1; };
       for (int a = 0; a < Dim; ++a) {
@@ -303,7 +312,17 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
       hi[a] = std::min<std::int64_t>(dims_[a] - 1, c + reach);
     }
     const auto self = static_cast<std::uint32_t>(i);
-    // Rows along axis 0 are contiguous in cell order: scan each row's cell range in one sweep.
+    // Rows along axis 0 are contiguous in cell order: scan each row's cell range in one sweep, the rows
+    // in increasing cell order (the slow axis outside), so that the list comes out in index order.
+    auto forEachRow = [&](auto&& visit) {
+      if constexpr (Dim == 2) {
+        for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) visit(cy * stride_[1]);
+      } else {
+        for (std::int64_t s = lo[slowAxis_]; s <= hi[slowAxis_]; ++s)
+          for (std::int64_t m = lo[middleAxis_]; m <= hi[middleAxis_]; ++m)
+            visit(s * stride_[slowAxis_] + m * stride_[middleAxis_]);
+      }
+    };
 #ifdef MPSCAVE_AVX2_SCAN
     if (vector) {
       const float* planes[Dim];
@@ -326,12 +345,7 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
         length += end[rows] - begin[rows];
         ++rows;
       };
-      if constexpr (Dim == 2) {
-        for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) add(cy * dims_[0]);
-      } else {
-        for (std::int64_t cz = lo[2]; cz <= hi[2]; ++cz)
-          for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) add((cz * dims_[1] + cy) * dims_[0]);
-      }
+      forEachRow(add);
       if (list.size() < used + length + 8) list.resize(2 * (used + length + 8));
       return used + scanRowsAvx2<Dim>(planes, centre, lo2, hi2, begin, end, rows, self, list.data() + used,
                                       exactTest, &exact);
@@ -355,12 +369,7 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
         scan([](std::uint32_t k) { return k; });
     };
     const std::size_t first = used;
-    if constexpr (Dim == 2) {
-      for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) row(cy * dims_[0]);
-    } else {
-      for (std::int64_t cz = lo[2]; cz <= hi[2]; ++cz)
-        for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) row((cz * dims_[1] + cy) * dims_[0]);
-    }
+    forEachRow(row);
     if (indirect)
       std::sort(list.begin() + static_cast<std::ptrdiff_t>(first),
                 list.begin() + static_cast<std::ptrdiff_t>(used));

@@ -32,24 +32,27 @@ CellOrdered<Dim> inCellOrder(NeighbourGrid<Dim>& grid, const std::vector<Eigen::
 /// out of cell order (as after the collisions, or for lists at the previous positions). `cellFraction`: the
 /// cell edge over the radius (the simulation's 0.52 searches two cells each way). `vectorScan`: the grid
 /// may scan eight candidates at a time (where the processor has AVX2), or scans one at a time.
+/// `upper`: the box's far corner (the unit box by default; its longer axis after the first is the slowest
+/// of the cell order).
 template <int Dim>
 void checkAgainstBruteForce(int count, double moved = 0.0, double cellFraction = 1.0,
-                            bool vectorScan = true) {
+                            bool vectorScan = true,
+                            Eigen::Matrix<double, Dim, 1> upper = Eigen::Matrix<double, Dim, 1>::Ones()) {
   using Vec = Eigen::Matrix<double, Dim, 1>;
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<Vec> x(count);
   for (auto& p : x)
-    for (int a = 0; a < Dim; ++a) p[a] = u(rng);
+    for (int a = 0; a < Dim; ++a) p[a] = u(rng) * upper[a];
   std::vector<ParticleType> type(count, ParticleType::Fluid);
   for (int i = 0; i < count; i += 7) type[i] = ParticleType::Dummy;  // dummies get no list of their own
   const double radius = 0.11;
-  NeighbourGrid<Dim> grid(Vec::Zero(), Vec::Ones(), cellFraction * radius);
+  NeighbourGrid<Dim> grid(Vec::Zero(), upper, cellFraction * radius);
   grid.setVectorScan(vectorScan);
   auto [sorted, sortedType] = inCellOrder(grid, x, type);
   std::uniform_real_distribution<double> shift(-moved, moved);
   for (auto& p : sorted)
-    for (int a = 0; a < Dim; ++a) p[a] = std::clamp(p[a] + shift(rng), 0.0, 1.0);
+    for (int a = 0; a < Dim; ++a) p[a] = std::clamp(p[a] + shift(rng), 0.0, upper[a]);
   NeighbourLists lists;
   grid.buildLists(sorted, sortedType, kPressureTypes, radius, lists);
   for (int i = 0; i < count; ++i) {
@@ -83,6 +86,15 @@ TEST(NeighbourGrid, MatchesBruteForceWithCellsOfHalfTheRadius) {
   checkAgainstBruteForce<3>(3000, 0.0, 0.52);
   checkAgainstBruteForce<3>(3000, 0.03, 0.52);
   checkAgainstBruteForce<3>(3000, 0.0, 0.3);
+}
+
+TEST(NeighbourGrid, MatchesBruteForceInAWideShallowBox) {
+  // Longer along y than along z (a room): y is the slowest axis of the cell order, and the rows of cells
+  // must still come in increasing index order.
+  const Eigen::Vector3d room(1.0, 1.6, 0.35);
+  checkAgainstBruteForce<3>(2000, 0.0, 0.52, true, room);
+  checkAgainstBruteForce<3>(2000, 0.03, 0.52, true, room);
+  checkAgainstBruteForce<3>(2000, 0.0, 0.52, false, room);
 }
 
 TEST(NeighbourGrid, TheScalarScanMatchesBruteForceToo) {

@@ -65,6 +65,12 @@ class NeighbourGrid {
   Vec lower_, upper_;
   double cellSize_ = 0.0;
   Eigen::Matrix<std::int64_t, Dim, 1> dims_;
+  /// Cell index = sum of the cell's coordinates times these. Axis 0 is contiguous (cell rows); in 3D
+  /// the longer of the other two axes is the slowest, so that contiguous ranges of cells (and of
+  /// particles in cell order, and of the pressure matrix's rows) are slabs across the domain's long
+  /// side: few cells on their faces in a wide, shallow room.
+  Eigen::Matrix<std::int64_t, Dim, 1> stride_;
+  int slowAxis_ = Dim - 1, middleAxis_ = Dim == 3 ? 1 : 0;
   std::vector<std::uint32_t> cellStart_;  ///< particles of cell c: cellStart_[c] .. cellStart_[c+1]
   std::vector<std::int64_t> cellOfParticle_;
   std::vector<std::int64_t> sortedCells_;  ///< cellOfParticle_ in the order computeOrder gave
