@@ -1,16 +1,23 @@
 #pragma once
-// Symmetric Gauss-Seidel preconditioner M = (D + L) D^{-1} (D + L)^T of each diagonal block of A (block
-// Jacobi over SSOR with omega = 1): one forward and one backward sweep over A's own entries, no
-// factorisation. Next to deflation (AggregateDeflation.hpp), which takes the smooth error modes, it
-// costs less than IC(0) for what it does: under deflation IC(0) saved one iteration in fourteen (2D dam
-// break, 5,000 rows) while its factorisation took a quarter of the solve. Blocks as in
-// BlockIncompleteCholesky.hpp: contiguous rows, couplings between blocks dropped, blocks applied in
-// parallel.
+// Symmetric Gauss-Seidel preconditioner M = (D + L) D^{-1} (D + L)^T (SSOR with omega = 1): one forward
+// and one backward sweep over A's own entries, no factorisation. Next to deflation
+// (AggregateDeflation.hpp), which takes the smooth error modes, it costs less than IC(0) for what it
+// does: under deflation IC(0) saved one iteration in fourteen (2D dam break, 5,000 rows) while its
+// factorisation took a quarter of the solve.
+//
+// In parallel, two ways, both over contiguous ranges of rows (which in cell order are slabs of the
+// domain). Coloured (preferred): four or more chunks, each coupled only to the chunks next to it, swept
+// in the order even chunks, then odd chunks: the Gauss-Seidel of A with its rows in that order, no
+// coupling dropped, the chunks of one colour in parallel (knee-deep flood_room, 9,000 rows: the
+// iterations of the whole matrix, 6.4, where two blocks took 7.4). Blocks (where chunks that thin would
+// couple further): block Jacobi over SGS, couplings between blocks dropped, as in
+// BlockIncompleteCholesky.hpp.
 
 #include <tbb/parallel_for.h>
 
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <cstdint>
 #include <vector>
 
 #include "SparseKernels.hpp"
@@ -20,14 +27,19 @@ namespace mpscave::sim {
 class BlockSymmetricGaussSeidel {
  public:
   /// `a`: compressed row-major matrix holding both triangles, sorted column indices, nonzero diagonal;
-  /// kept by reference until the next compute. `blocks` >= 1 contiguous blocks of (nearly) equal size.
+  /// kept by reference until the next compute. Coloured in `chunks` (>= 4, even) contiguous chunks of
+  /// (nearly) equal size where each couples only to its neighbours, else in `blocks` >= 1 blocks.
   template <class Matrix>
-  void compute(const Matrix& a, int blocks) {
+  void compute(const Matrix& a, int blocks, int chunks = 0) {
     const int n = static_cast<int>(a.rows());
     outer_ = a.outerIndexPtr();
     inner_ = a.innerIndexPtr();
     value_ = a.valuePtr();
-    splitRows(n, blocks, blockStart_);
+    coloured_ = chunks >= 4 && chunks % 2 == 0 && n / chunks > 0 && chunksCoupleOnlyToNeighbours(n, chunks);
+    if (coloured_)
+      splitRows(n, chunks, blockStart_);
+    else
+      splitRows(n, blocks, blockStart_);
     lowerBegin_.resize(static_cast<std::size_t>(n));
     diagonalAt_.resize(static_cast<std::size_t>(n));
     upperEnd_.resize(static_cast<std::size_t>(n));
@@ -47,8 +59,15 @@ class BlockSymmetricGaussSeidel {
     });
   }
 
-  /// z = M^{-1} r, block by block.
+  /// Whether compute() chose the coloured sweeps (for tests and reports).
+  bool coloured() const { return coloured_; }
+
+  /// z = M^{-1} r.
   void apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+    if (coloured_) {
+      applyColoured(r, z);
+      return;
+    }
     forEachBlock([&](int first, int last) {
       for (int i = first; i < last; ++i)  // (D + L) w = r
         z[i] = sweepRow<false>(value_, inner_, lowerBegin_[i], diagonalAt_[i], r[i], z) * inverseDiagonal_[i];
@@ -59,6 +78,60 @@ class BlockSymmetricGaussSeidel {
   }
 
  private:
+  /// Whether every row of chunk c has its columns in chunks c - 1 .. c + 1 (splitRows' chunks).
+  bool chunksCoupleOnlyToNeighbours(int n, int chunks) const {
+    std::vector<int> start;
+    splitRows(n, chunks, start);
+    std::vector<std::uint8_t> ok(static_cast<std::size_t>(chunks), 1);
+    tbb::parallel_for(0, chunks, [&](int c) {
+      const int low = start[static_cast<std::size_t>(std::max(0, c - 1))];
+      const int high = start[static_cast<std::size_t>(std::min(chunks, c + 2))];
+      for (int i = start[static_cast<std::size_t>(c)]; i < start[static_cast<std::size_t>(c) + 1]; ++i)
+        if (outer_[i + 1] > outer_[i] && (inner_[outer_[i]] < low || inner_[outer_[i + 1] - 1] >= high)) {
+          ok[static_cast<std::size_t>(c)] = 0;
+          return;
+        }
+    });
+    return std::all_of(ok.begin(), ok.end(), [](std::uint8_t v) { return v != 0; });
+  }
+
+  /// The coloured sweeps. A row's entries: [outer, lowerBegin) in the chunk before, [lowerBegin,
+  /// diagonalAt) and (diagonalAt, upperEnd) in its own, [upperEnd, outer + 1) in the chunk after; the
+  /// neighbouring chunks are of the other colour: before an odd row in the forward sweep, after an even
+  /// one (so in the backward sweep, whose order is the reverse, they come before the even rows).
+  void applyColoured(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+    auto others = [&](int i, const Eigen::VectorXd& v) {  // most rows have none (the chunk's inside)
+      if (lowerBegin_[i] == outer_[i] && upperEnd_[i] == outer_[i + 1]) return 0.0;
+      return sparseDot(value_, inner_, outer_[i], lowerBegin_[i], v) +
+             sparseDot(value_, inner_, upperEnd_[i], outer_[i + 1], v);
+    };
+    for (int colour = 0; colour < 2; ++colour)  // (D + L) w = r
+      forEachChunkOf(colour, [&](int first, int last) {
+        for (int i = first; i < last; ++i) {
+          const double rhs = colour == 0 ? r[i] : r[i] - others(i, z);
+          z[i] =
+              sweepRow<false>(value_, inner_, lowerBegin_[i], diagonalAt_[i], rhs, z) * inverseDiagonal_[i];
+        }
+      });
+    for (int colour = 1; colour >= 0; --colour)  // (D + U) z = D w
+      forEachChunkOf(colour, [&](int first, int last) {
+        for (int i = last - 1; i >= first; --i) {
+          const double rhs = colour == 1 ? 0.0 : -others(i, z);
+          z[i] +=
+              sweepRow<true>(value_, inner_, diagonalAt_[i] + 1, upperEnd_[i], rhs, z) * inverseDiagonal_[i];
+        }
+      });
+  }
+
+  template <class F>
+  void forEachChunkOf(int colour, F&& f) const {
+    const int chunks = static_cast<int>(blockStart_.size()) - 1;
+    tbb::parallel_for(0, (chunks - colour + 1) / 2, [&](int k) {
+      const auto b = static_cast<std::size_t>(2 * k + colour);
+      f(blockStart_[b], blockStart_[b + 1]);
+    });
+  }
+
   template <class F>
   void forEachBlock(F&& f) const {
     tbb::parallel_for(0, static_cast<int>(blockStart_.size()) - 1, [&](int b) {
@@ -71,6 +144,7 @@ class BlockSymmetricGaussSeidel {
   const double* value_ = nullptr;
   std::vector<int> blockStart_, lowerBegin_, diagonalAt_, upperEnd_;
   std::vector<double> inverseDiagonal_;
+  bool coloured_ = false;
 };
 
 }  // namespace mpscave::sim

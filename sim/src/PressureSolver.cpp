@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 #include <vector>
 
 #include "AggregateDeflation.hpp"
@@ -37,7 +38,10 @@ class ConjugateGradientSolver final : public PressureSolver {
       report.converged = true;
       return report;
     }
-    preconditioner_.compute(a, blocksFor(n));
+    if constexpr (std::is_same_v<Preconditioner, BlockSymmetricGaussSeidel>)
+      preconditioner_.compute(a, blocksFor(n), chunksFor(n));
+    else
+      preconditioner_.compute(a, blocksFor(n));
     const bool deflate = kDeflated && deflation_.compute(a, slabsFor(n));
     r_.resize(n);
     z_.resize(n);
@@ -100,6 +104,10 @@ class ConjugateGradientSolver final : public PressureSolver {
   /// buys parallel triangular solves (there: 1.8 ms per iteration whole, 0.7 ms in four blocks on two
   /// threads); small systems stay whole. A count from the rows alone keeps runs thread-count independent.
   static int blocksFor(Eigen::Index rows) { return powerOfTwoParts(rows, 6000); }
+  /// Chunks of the coloured Gauss-Seidel sweeps (BlockSymmetricGaussSeidel.hpp), which drop no coupling:
+  /// at least 2,000 rows each, so four and more (two in parallel per colour) from 8,000 rows on; chunks
+  /// thinner than the couplings' reach fall back to the blocks above.
+  static int chunksFor(Eigen::Index rows) { return powerOfTwoParts(rows, 2000); }
   /// Deflation's setup slabs (aggregates stay inside one): at least 3,000 rows each, so that systems of
   /// 6,000 rows and more set up on two threads (flood_room knee-deep, 11,500 rows: 2.4 -> 1.7 ms). Rows
   /// in cell order make a slab a layer of the domain; thinner ones cut aggregates in thin water.

@@ -5,6 +5,7 @@ add_executable(mpscave_sim_tests
   NeighbourGridTest.cpp
   SceneTest.cpp
   PressureSolverTest.cpp
+  BlockSymmetricGaussSeidelTest.cpp
   HydrostaticTest.cpp
   DamBreak2dTest.cpp
   StudyGuardTest.cpp
@@ -15,6 +16,8 @@ add_executable(mpscave_sim_tests
   ParticleSetupTest.cpp
   OpenBoundaryTest.cpp)
 target_link_libraries(mpscave_sim_tests PRIVATE mpscave_sim mpscave_warnings GTest::gtest_main TBB::tbb)
+# The solver's header-only pieces (BlockSymmetricGaussSeidelTest.cpp tests one directly).
+target_include_directories(mpscave_sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
 target_compile_definitions(mpscave_sim_tests PRIVATE MPSCAVE_SHARED_DATA="${MPSCAVE_SHARED_DATA}"
                                                      MPSCAVE_ASSETS="${MPSCAVE_ASSETS}")
 gtest_discover_tests(mpscave_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
