@@ -35,11 +35,12 @@ class BlockSymmetricGaussSeidel {
     outer_ = a.outerIndexPtr();
     inner_ = a.innerIndexPtr();
     value_ = a.valuePtr();
-    coloured_ = chunks >= 4 && chunks % 2 == 0 && n / chunks > 0 && chunksCoupleOnlyToNeighbours(n, chunks);
-    if (coloured_)
+    coloured_ = chunks >= 4 && chunks % 2 == 0 && n / chunks > 0;
+    if (coloured_) {
       splitRows(n, chunks, blockStart_);
-    else
-      splitRows(n, blocks, blockStart_);
+      coloured_ = chunksCoupleOnlyToNeighbours();
+    }
+    if (!coloured_) splitRows(n, blocks, blockStart_);
     lowerBegin_.resize(static_cast<std::size_t>(n));
     diagonalAt_.resize(static_cast<std::size_t>(n));
     upperEnd_.resize(static_cast<std::size_t>(n));
@@ -78,10 +79,10 @@ class BlockSymmetricGaussSeidel {
   }
 
  private:
-  /// Whether every row of chunk c has its columns in chunks c - 1 .. c + 1 (splitRows' chunks).
-  bool chunksCoupleOnlyToNeighbours(int n, int chunks) const {
-    std::vector<int> start;
-    splitRows(n, chunks, start);
+  /// Whether every row of chunk c (blockStart_'s ranges) has its columns in chunks c - 1 .. c + 1.
+  bool chunksCoupleOnlyToNeighbours() const {
+    const std::vector<int>& start = blockStart_;
+    const int chunks = static_cast<int>(start.size()) - 1;
     std::vector<std::uint8_t> ok(static_cast<std::size_t>(chunks), 1);
     tbb::parallel_for(0, chunks, [&](int c) {
       const int low = start[static_cast<std::size_t>(std::max(0, c - 1))];

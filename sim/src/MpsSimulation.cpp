@@ -234,8 +234,13 @@ class MpsSimulation final : public Simulation {
   /// hydrostatic difference, and zero (the air's) where that would be negative: above the water, the
   /// extrapolation would give the dry walls a suction that draws the water up along them.
   double mirroredPressure(std::size_t i, const PairRef<Dim>& q) const {
-    return std::max(0.0, p_[i] + scene_.rho0 * gravity_.dot(q.r));
+    return std::max(0.0, p_[i] + hydrostaticDifference(q.r));
   }
+  /// rho0 g.r: the hydrostatic pressure difference over r (m), Pa.
+  double hydrostaticDifference(const Vec& r) const { return scene_.rho0 * gravity_.dot(r); }
+  bool mirroredWalls() const { return scene_.wallPressure == WallPressure::Mirrored; }
+  /// The particles that get neighbour lists: mirrored walls leave the system and read nothing.
+  TypeMask listCentres() const { return mirroredWalls() ? maskOf(ParticleType::Fluid) : kPressureTypes; }
   /// p_, with mirrored walls given the pressure their fluid neighbours see at them.
   std::vector<double> pressureForOutput() const;
   void checkState() const;
@@ -285,9 +290,6 @@ class MpsSimulation final : public Simulation {
   NeighbourLists nb_;
   double listRadius_ = 0.0;
   bool listsBuilt_ = false;
-  // Mirrored walls (Scene::wallPressure) leave the system and read nothing: only the fluid is listed.
-  bool mirroredWalls_ = false;
-  TypeMask listCentres_ = kPressureTypes;
   std::vector<Vec> listPositions_;  // where the lists were built (viscous scenes)
   std::unique_ptr<PressureSolver> solver_;
 
@@ -358,8 +360,6 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
                                                0.5 * (reMax_ + predictedSkin_ * l0_));
   solver_ = makePressureSolver(scene.solver, scene.tolerance, scene.maxIterations);
   pairs_.oneWeight = reGrad_ == reLap_;
-  mirroredWalls_ = scene.wallPressure == WallPressure::Mirrored;
-  if (mirroredWalls_) listCentres_ = maskOf(ParticleType::Fluid);
   inflowTravel_.assign(scene.inflows.size(), l0_);  // the first layer is due when an inflow starts
   generateParticles(solids);
   computeWallDensity();
@@ -669,7 +669,7 @@ void MpsSimulation<Dim>::sortAndListNeighbours() {
   permute(xStar_, scratchVec_);
   permute(vStar_, scratchVec_);
   permute(driven_, scratchType2_);
-  grid_->buildLists(xStar_, type_, listCentres_, listRadius_, nb_, maskOf(ParticleType::Wall), true);
+  grid_->buildLists(xStar_, type_, listCentres(), listRadius_, nb_, maskOf(ParticleType::Wall), true);
   listsBuilt_ = true;
   if (scene_.nu > 0) listPositions_ = xStar_;
 }
@@ -684,7 +684,7 @@ bool MpsSimulation<Dim>::listForViscosity(bool particlesChanged) {
   }
   PhaseTimer timer(times_, PhaseTimes::Neighbours);
   listRadius_ = reLap_;
-  grid_->buildLists(x_, type_, listCentres_, listRadius_, nb_, maskOf(ParticleType::Wall));
+  grid_->buildLists(x_, type_, listCentres(), listRadius_, nb_, maskOf(ParticleType::Wall));
   return reusable;
 }
 
@@ -775,7 +775,7 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
   role_.resize(n);
   parallelFor(n, [&](std::size_t i) {
     role_[i] = Role::Excluded;
-    if (type_[i] == ParticleType::Dummy || (mirroredWalls_ && type_[i] == ParticleType::Wall)) {
+    if (type_[i] == ParticleType::Dummy || (mirroredWalls() && type_[i] == ParticleType::Wall)) {
       n_[i] = type_[i] == ParticleType::Wall ? wallDensity_[i] : n0;
       surface_[i] = 0;
       return;
@@ -903,6 +903,7 @@ void MpsSimulation<Dim>::assemble(double dt) {
   std::copy(outer.begin(), outer.end(), a_.outerIndexPtr());
   int* inner = a_.innerIndexPtr();
   double* value = a_.valuePtr();
+  const bool mirrored = mirroredWalls();
   b_.resize(static_cast<Eigen::Index>(rows));
   touchesDirichlet_.resize(rows);
   solution_.resize(static_cast<Eigen::Index>(rows));
@@ -917,10 +918,10 @@ void MpsSimulation<Dim>::assemble(double dt) {
     for (const auto& pair : laplacianPairs(i)) {
       const std::uint32_t j = pair.j;
       const double w = pair.w;
-      if (mirroredWalls_ && type_[j] != ParticleType::Fluid) {
+      if (mirrored && type_[j] != ParticleType::Fluid) {
         // P_j - P_i = rho0 g.r_ij where that leaves P_j >= 0 (at the previous step's P_i); above the
         // water, where it would not, the wall sees the air: P_j = 0, a Dirichlet neighbour.
-        const double hydrostatic = scene_.rho0 * gravity_.dot(xStar_[j] - xStar_[i]);
+        const double hydrostatic = hydrostaticDifference(xStar_[j] - xStar_[i]);
         if (p_[i] + hydrostatic >= 0.0) {
           known += c * w * hydrostatic;
         } else {
@@ -984,7 +985,7 @@ void MpsSimulation<Dim>::correct(double dt) {
       return;
     }
     const PairRange<Dim> nb = pairs(i);
-    if (mirroredWalls_)
+    if (mirroredWalls())
       dv_[i] = -scale * pressureGradient(i, nb, kAllTypes, [&](const PairRef<Dim>& q) {
         return type_[q.j] != ParticleType::Fluid ? mirroredPressure(i, q) : p_[q.j];
       });
@@ -1051,7 +1052,7 @@ StepReport MpsSimulation<Dim>::step(double limit) {
     if (reMax_ + 2.0 * moved > listRadius_) {
       PhaseTimer timer(times_, PhaseTimes::Neighbours);
       listRadius_ = reMax_ + 2.0 * moved + 0.01 * l0_;
-      grid_->buildLists(xStar_, type_, listCentres_, listRadius_, nb_, maskOf(ParticleType::Wall));
+      grid_->buildLists(xStar_, type_, listCentres(), listRadius_, nb_, maskOf(ParticleType::Wall));
       if (scene_.nu > 0) listPositions_ = xStar_;
       report.neighbourListRebuilt = skinShort = true;
     }
@@ -1113,7 +1114,7 @@ std::vector<double> MpsSimulation<Dim>::pressureForOutput() const {
   std::vector<double> p = p_;  // 0 at mirrored walls, which are never unknowns
   // Mirrored walls have no pressure of their own: show the mean of what their fluid neighbours gave them
   // in the last step, weighted by w (Adami et al. 2012's wall pressure), from the last step's pairs.
-  if (!mirroredWalls_ || pairCount_.size() != x_.size()) return p;
+  if (!mirroredWalls() || pairCount_.size() != x_.size()) return p;
   std::vector<double> weight(x_.size(), 0.0);
   for (std::size_t i = 0; i < x_.size(); ++i) {
     if (type_[i] != ParticleType::Fluid) continue;
