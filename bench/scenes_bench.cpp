@@ -12,6 +12,7 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -42,6 +43,7 @@ struct Measured {
   long steps = 0;          ///< steps taken in the window
   double msPerStep = 0.0;  ///< wall ms per step
   double surfaceMs = 0.0;  ///< mean ms per surface, when made
+  std::array<double, sim::PhaseTimes::Count> phaseMs{};  ///< wall ms per step in each phase
 };
 
 /// The window run with or without a surface per frame.
@@ -51,6 +53,7 @@ Measured measure(const sim::Scene& scene, const app::SceneGeometry& geometry, Wi
   while (simulation->time() < w.from - 1e-12) simulation->step(w.from - simulation->time());
   w.fluidFrom = simulation->particleCount(sim::ParticleType::Fluid);
   render::SurfaceReconstructor reconstructor(app::surfaceSettingsFor(scene.waterSurface));
+  const sim::PhaseTimes before = simulation->phaseTimes();
   const double until = w.until;
   const auto start = Clock::now();
   double next = w.from, surfaceTotal = 0.0;
@@ -74,6 +77,10 @@ Measured measure(const sim::Scene& scene, const app::SceneGeometry& geometry, Wi
   w.fluidUntil = simulation->particleCount(sim::ParticleType::Fluid);
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
   m.msPerStep = m.steps ? 1e3 * wall / static_cast<double>(m.steps) : 0.0;
+  for (int p = 0; p < sim::PhaseTimes::Count; ++p)
+    m.phaseMs[p] = m.steps ? 1e3 * (simulation->phaseTimes().seconds[p] - before.seconds[p]) /
+                                 static_cast<double>(m.steps)
+                           : 0.0;
   m.factor = (simulation->time() - w.from) / wall;
   return m;
 }
@@ -106,6 +113,7 @@ int main(int argc, char** argv) {
     if (e.path().extension() == ".json" && (only.empty() || e.path().stem() == only))
       files.push_back(e.path());
   std::sort(files.begin(), files.end());
+  std::vector<std::pair<std::string, Measured>> split;  // the simulation alone, per scene and solver
   std::printf("%-16s %-11s %4s %8s %13s %14s %12s %8s %14s %17s %10s  %s\n", "scene", "solver", "dim",
               "l0 (m)", "window (s)", "fluid", "steps/sim s", "ms/step", "sim s/wall s", "+surface s/wall s",
               "surface ms", "live?");
@@ -136,7 +144,21 @@ int main(int argc, char** argv) {
                   alone.msPerStep, alone.factor, withSurface.factor, withSurface.surfaceMs,
                   withSurface.factor >= 1.0 ? "yes" : "no: bake and play");
       std::fflush(stdout);
+      split.emplace_back(f.stem().string() + " " + sim::toString(scene.solver), alone);
     }
+  // Where a step's time goes (the simulation alone): what to speed up for a scene that is not live.
+  std::printf("\n%-28s %8s |", "ms per step, by phase", "ms/step");
+  for (int p = 0; p < sim::PhaseTimes::Count; ++p) std::printf(" %14.14s", sim::PhaseTimes::name(p));
+  std::printf(" %14s\n", "other");
+  for (const auto& [name, m] : split) {
+    std::printf("%-28s %8.2f |", name.c_str(), m.msPerStep);
+    double phases = 0.0;
+    for (double ms : m.phaseMs) {
+      std::printf(" %14.2f", ms);
+      phases += ms;
+    }
+    std::printf(" %14.2f\n", m.msPerStep - phases);
+  }
   std::printf(
       "(%.2g simulated s of each scene, %d threads, a surface every 1/%g s; rendering not included; "
       "neighbour scan %s)\n",
