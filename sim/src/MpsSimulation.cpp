@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -257,6 +258,32 @@ class MpsSimulation final : public Simulation {
     const double into = v_[i].dot(n);
     if (into < 0) v_[i] -= (1.0 + scene_.restitution) * into * n;
   }
+  /// Particle i's velocity change from its collision with j (r = U*_j - U*_i), or zero: where the two
+  /// are closer than the collision distance and approaching at U*, or came that close during the step
+  /// and were past each other by its end (a pair meets at up to twice the fastest speed: 0.6 l0 in a step
+  /// at Courant 0.3), the collision they were heading into, along their line at the step's start. Pairs
+  /// further apart than sqrt(reach2) can have neither.
+  Vec collisionOf(std::size_t i, std::uint32_t j, const Vec& r, double dt, double dc2, double reach2,
+                  double e) const {
+    const double r2 = r.squaredNorm();
+    if (r2 >= reach2 || r2 == 0.0) return Vec::Zero();
+    // U* - U = dt V* for every particle (solids: 0), so the pair's start is r0 = r + dt (V*_i - V*_j);
+    // on the straight paths between, the closest approach is inside the step where the pair approached
+    // at its start and separates at its end, at the distance |r|^2 - (r.rel)^2 / |rel|^2 from the line.
+    const Vec relative = vStar_[i] - vStar_[j];
+    const double s = r.dot(relative), q = relative.squaredNorm();
+    Vec unit;
+    if (r2 < dc2 && s > 0.0)
+      unit = r / std::sqrt(r2);
+    else if ((s < 0.0) & (s + dt * q > 0.0) & (r2 * q - s * s < dc2 * q))
+      unit = (r + dt * relative).normalized();
+    else
+      return Vec::Zero();
+    const double approach = relative.dot(unit);
+    if (approach <= 0.0) return Vec::Zero();
+    const double share = type_[j] == ParticleType::Fluid && !driven_[j] ? 0.5 : 1.0;
+    return -share * (1.0 + e) * approach * unit;
+  }
   NeighbourRange neighbours(std::size_t i) const { return nb_.of(i); }
   /// Room for the pairs of this step's lists, and no pairs yet.
   void preparePairs();
@@ -303,6 +330,7 @@ class MpsSimulation final : public Simulation {
   std::vector<ParticleType> type_;
   std::vector<std::uint32_t> id_;
   std::vector<std::uint8_t> surface_;
+  std::vector<std::uint8_t> changed_;  // by the last collision pass
   std::vector<std::uint8_t> driven_;  // 1 + index of the inflow moving the particle this step, or 0
   std::vector<double> inflowTravel_;  // per inflow: distance its newest layer has moved, m
   std::uint32_t nextId_ = 0;
@@ -310,7 +338,7 @@ class MpsSimulation final : public Simulation {
   Eigen::Vector3d latticeOrigin_ = Eigen::Vector3d::Zero();
 
   // Work arrays of one step.
-  std::vector<Vec> xStar_, vStar_, dv_;
+  std::vector<Vec> xStar_, vStar_, dv_, passDv_;  // passDv_: one collision pass's changes
   std::vector<double> source_, rhoStar_;
   PairStore<Dim> pairs_;  // pairs of i at nb_.offsets[i] .. + pairCount_[i] (laplacianPairCount_[i])
   std::vector<std::uint32_t> pairCount_, laplacianPairCount_;
@@ -735,30 +763,43 @@ void MpsSimulation<Dim>::predict(double dt) {
 template <int Dim>
 void MpsSimulation<Dim>::collide(double dt) {
   // Approaching relative velocity below the collision distance is removed with restitution e; solids
-  // do not move. Velocity changes come from the pre-collision state (order independent).
+  // do not move. Velocity changes come from the pass's starting state (order independent). A pass after
+  // the first looks again at the pairs with a particle that the previous pass changed: the sum of a
+  // particle's pushes can drive it into a third particle (in thin sheets on the floor at Courant 0.4,
+  // two particles 0.27 l0 apart took 45 kPa and left at 50 m/s).
   PhaseTimer timer(times_, PhaseTimes::Viscosity);
   const double dc2 = std::pow(scene_.collisionDistance * l0_, 2);
   const double e = scene_.restitution;
-  dv_.assign(x_.size(), Vec::Zero());
-  parallelFor(x_.size(), [&](std::size_t i) {
-    if (type_[i] != ParticleType::Fluid || driven_[i]) return;
-    Vec dv = Vec::Zero();
-    for (std::uint32_t j : neighbours(i)) {
-      const Vec r = xStar_[j] - xStar_[i];
-      const double r2 = r.squaredNorm();
-      if (r2 >= dc2 || r2 == 0.0) continue;
-      const Vec unit = r / std::sqrt(r2);
-      const double approach = (vStar_[i] - vStar_[j]).dot(unit);
-      if (approach <= 0.0) continue;
-      const double share = type_[j] == ParticleType::Fluid && !driven_[j] ? 0.5 : 1.0;
-      dv -= share * (1.0 + e) * approach * unit;
-    }
-    dv_[i] = dv;
-  });
-  parallelFor(x_.size(), [&](std::size_t i) {
-    vStar_[i] += dv_[i];
-    xStar_[i] += dt * dv_[i];
-  });
+  const std::size_t n = x_.size();
+  dv_.assign(n, Vec::Zero());
+  passDv_.resize(n);
+  changed_.assign(n, 1);  // the first pass looks at every pair
+  for (int pass = 0; pass < scene_.collisionPasses; ++pass) {
+    // A pair moves at most dt (|V*_i| + fastest) relative to each other in the step.
+    const double fastest = std::sqrt(parallelMax(n, [&](std::size_t i) { return vStar_[i].squaredNorm(); }));
+    parallelFor(n, [&](std::size_t i) {
+      passDv_[i] = Vec::Zero();
+      if (type_[i] != ParticleType::Fluid || driven_[i]) return;
+      const double reach2 = dc2 + std::pow(dt * (vStar_[i].norm() + fastest), 2);
+      Vec dv = Vec::Zero();
+      for (std::uint32_t j : neighbours(i)) {
+        if (!changed_[i] && !changed_[j]) continue;  // as the previous pass left it: no collision
+        dv += collisionOf(i, j, xStar_[j] - xStar_[i], dt, dc2, reach2, e);
+      }
+      passDv_[i] = dv;
+    });
+    std::atomic<bool> any{false};
+    parallelFor(n, [&](std::size_t i) {
+      const bool moved = !passDv_[i].isZero();
+      changed_[i] = moved;
+      if (!moved) return;
+      vStar_[i] += passDv_[i];
+      xStar_[i] += dt * passDv_[i];
+      dv_[i] += passDv_[i];
+      any.store(true, std::memory_order_relaxed);
+    });
+    if (!any.load()) break;
+  }
 }
 
 template <int Dim>

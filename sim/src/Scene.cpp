@@ -162,7 +162,8 @@ const std::vector<Section>& schema() {
             Kind::Word,
             "",
             "\"solved\"",
-            "Wall particles' pressure: solved (unknowns of the system, like the fluid's) or mirrored (a fluid "
+            "Wall particles' pressure: solved (unknowns of the system, like the fluid's) or mirrored (a "
+            "fluid "
             "particle gives its wall and dummy neighbours its own pressure plus the hydrostatic difference "
             "rho0 g.r, zero where that is negative: a Neumann wall; solids leave the system; README, Walls).",
             -kInf,
@@ -235,10 +236,15 @@ const std::vector<Section>& schema() {
             "2D scenes: thickness of the slab the water is shown as.", 0, kInf, true},
        }},
       {"/collision",
-       "Collision model: approaching velocity removed below a distance.",
+       "Collision model: approaching velocity removed below a distance, also for pairs that came that close "
+       "during the step and were past each other by its end.",
        {
            {"distance", Kind::Number, "l0", "0.5", "Collision distance.", 0, 1},
            {"restitution", Kind::Number, "", "0.2", "Coefficient of restitution.", 0, 1},
+           {"passes", Kind::Integer, "", "2",
+            "Collision passes per step: a pass after the first looks again at the pairs whose particles the "
+            "previous pass changed (its pushes can drive a particle into a third one).",
+            1, 8},
        }},
       {"/tank",
        "A box tank; walls of wall particles (pressure solved) backed by dummy particles.",
@@ -607,6 +613,7 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
                           dim);
     s.collisionDistance = r.number("distance");
     s.restitution = r.number("restitution");
+    s.collisionPasses = r.integer("passes");
   }
   {
     const SectionReader r(root.value("water_surface", emptyObject()), "/water_surface",

@@ -79,15 +79,15 @@ TEST(SceneGeometry, FloodRoomFurnitureKeepsTheWaterOut) {
   EXPECT_GT(fluid, 700u);  // the inflow ran: 800 particles a second
 }
 
-// The room scenes step at Courant 0.3 (the method's default is 0.2): the same water, a third fewer steps.
+// The room scenes step at Courant 0.5 (the method's default is 0.2): the same water in 2.5x fewer steps.
 // Run to T at the scene's Courant number and at 0.2: the fluid particle count (inflow in, outflows out)
 // within 2 %, the kinetic energy within 10 %, the water's mean position within half a particle spacing.
-// It guards the choice against a gross failure, not a sharp limit: 0.5 passes too (6 % more kinetic
-// energy in flood_room), 0.6 blows flood_room up within its first second. (A whole flood_room run at 0.4,
-// stepped to 0.1 s outputs, lost 9 % of its water to the outflows in a splash by 4 s; at 0.3 three did not.)
+// It guards the choice against a gross failure, not a sharp limit. flood_room runs to 4.5 s: without
+// the collision model's check for pairs that pass each other within a step, it blew up at 3.96 s at
+// Courant 0.5 (and at 3.3 s at 0.4), two particles ending a step a third of l0 apart.
 TEST(SceneGeometry, RoomScenesAtTheirCourantNumberHoldTheWaterOfTheDefaultStep) {
   for (const auto& [name, until] :
-       {std::pair<std::string, double>{"flood_room", 3.0}, {"tsunami_street", 1.5}}) {
+       {std::pair<std::string, double>{"flood_room", 4.5}, {"tsunami_street", 1.5}}) {
     sim::Scene scene = sim::loadScene(asset("scenes/" + name + ".json"));
     const app::SceneGeometry g = app::loadSceneGeometry(scene);
     EXPECT_GT(scene.courant, 0.2) << name;

@@ -12,6 +12,7 @@ add_executable(mpscave_sim_tests
   ParticleCacheTest.cpp
   DamBreak3dTest.cpp
   FailureTest.cpp
+  CollisionTest.cpp
   ParticleOutputTest.cpp
   ParticleSetupTest.cpp
   OpenBoundaryTest.cpp)

@@ -128,6 +128,7 @@ struct Scene {
   double surfaceCentroidOffset = 0.2;
   double collisionDistance = 0.5;
   double restitution = 0.2;
+  int collisionPasses = 2;
 
   // Geometry
   std::optional<Tank> tank;
