@@ -43,6 +43,8 @@ struct Measured {
   long steps = 0;          ///< steps taken in the window
   double msPerStep = 0.0;  ///< wall ms per step
   double surfaceMs = 0.0;  ///< mean ms per surface, when made
+  render::SurfaceTimes surfaceSplit;  ///< mean ms per surface in each stage
+  double snapshotMs = 0.0;            ///< mean ms per snapshot taken for a surface (in surfaceMs)
   std::array<double, sim::PhaseTimes::Count> phaseMs{};  ///< wall ms per step in each phase
 };
 
@@ -67,13 +69,21 @@ Measured measure(const sim::Scene& scene, const app::SceneGeometry& geometry, Wi
     if (simulation->time() < next - 1e-12) continue;
     if (surface) {
       const auto t0 = Clock::now();
-      reconstructor.reconstruct(simulation->snapshot());
+      const sim::Snapshot snapshot = simulation->snapshot();
+      m.snapshotMs += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+      const render::SurfaceTimes t = reconstructor.reconstruct(snapshot)->times;
       surfaceTotal += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+      m.surfaceSplit.rasterise += t.rasterise;
+      m.surfaceSplit.filter += t.filter;
+      m.surfaceSplit.mesh += t.mesh;
       ++surfaces;
     }
     next = (std::floor(simulation->time() * fps + 1e-9) + 1.0) / fps;
   }
   m.surfaceMs = surfaces ? surfaceTotal / surfaces : 0.0;
+  for (double* stage :
+       {&m.surfaceSplit.rasterise, &m.surfaceSplit.filter, &m.surfaceSplit.mesh, &m.snapshotMs})
+    *stage = surfaces ? *stage / surfaces : 0.0;
   w.fluidUntil = simulation->particleCount(sim::ParticleType::Fluid);
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
   m.msPerStep = m.steps ? 1e3 * wall / static_cast<double>(m.steps) : 0.0;
@@ -145,11 +155,14 @@ int main(int argc, char** argv) {
                   withSurface.factor >= 1.0 ? "yes" : "no: bake and play");
       std::fflush(stdout);
       split.emplace_back(f.stem().string() + " " + sim::toString(scene.solver), alone);
+      split.back().second.surfaceSplit = withSurface.surfaceSplit;
+      split.back().second.snapshotMs = withSurface.snapshotMs;
     }
-  // Where a step's time goes (the simulation alone): what to speed up for a scene that is not live.
+  // Where a step's time goes (the simulation alone) and a surface's (ms per surface by stage): what to
+  // speed up for a scene that is not live.
   std::printf("\n%-28s %8s |", "ms per step, by phase", "ms/step");
   for (int p = 0; p < sim::PhaseTimes::Count; ++p) std::printf(" %14.14s", sim::PhaseTimes::name(p));
-  std::printf(" %14s\n", "other");
+  std::printf(" %14s | %9s %9s %9s %9s\n", "other", "snapshot", "rasterise", "filter", "mesh");
   for (const auto& [name, m] : split) {
     std::printf("%-28s %8.2f |", name.c_str(), m.msPerStep);
     double phases = 0.0;
@@ -157,7 +170,8 @@ int main(int argc, char** argv) {
       std::printf(" %14.2f", ms);
       phases += ms;
     }
-    std::printf(" %14.2f\n", m.msPerStep - phases);
+    std::printf(" %14.2f | %9.2f %9.2f %9.2f %9.2f\n", m.msPerStep - phases, m.snapshotMs,
+                m.surfaceSplit.rasterise, m.surfaceSplit.filter, m.surfaceSplit.mesh);
   }
   std::printf(
       "(%.2g simulated s of each scene, %d threads, a surface every 1/%g s; rendering not included; "

@@ -299,6 +299,7 @@ class MpsSimulation final : public Simulation {
   }
 
   static constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
+  static constexpr std::uint32_t kNoSlot = std::numeric_limits<std::uint32_t>::max();
   /// Below this determinant (1 on a full lattice) the neighbourhood is too one-sided for the corrective
   /// matrix: its inverse would amplify noise (seen as spray shot out of tank corners in 3D); the
   /// uncorrected gradient is used there.
@@ -1134,11 +1135,15 @@ Snapshot MpsSimulation<Dim>::snapshot() const {
   density.resize(n);
   surface.resize(n);
   const std::vector<double> pressure = pressureForOutput();
-  // Particle-id order (ids grow as inflows add particles; outflows leave gaps).
-  std::vector<std::uint32_t> byId(n);
-  for (std::size_t i = 0; i < n; ++i) byId[i] = static_cast<std::uint32_t>(i);
-  std::sort(byId.begin(), byId.end(), [&](std::uint32_t a, std::uint32_t b) { return id_[a] < id_[b]; });
-  for (std::size_t k = 0; k < n; ++k) {
+  // Particle-id order (ids grow as inflows add particles; outflows leave gaps): placed by id, not
+  // sorted (a sort of the knee-deep room's 28,000 particles took 2 ms a snapshot, 30 snapshots a second).
+  std::vector<std::uint32_t> slot(nextId_, kNoSlot);
+  for (std::size_t i = 0; i < n; ++i) slot[id_[i]] = static_cast<std::uint32_t>(i);
+  std::vector<std::uint32_t> byId;
+  byId.reserve(n);
+  for (std::uint32_t i : slot)
+    if (i != kNoSlot) byId.push_back(i);
+  parallelFor(n, [&](std::size_t k) {
     const std::size_t i = byId[k];
     s.positions[k].head<Dim>() = x_[i].template cast<float>();
     s.velocities[k].head<Dim>() = v_[i].template cast<float>();
@@ -1146,7 +1151,7 @@ Snapshot MpsSimulation<Dim>::snapshot() const {
     pressureField[k] = static_cast<float>(pressure[i]);
     density[k] = static_cast<float>(n_[i] / k_.n0Gradient);
     surface[k] = surface_[i];
-  }
+  });
   return s;
 }
 
@@ -1156,17 +1161,30 @@ std::vector<double> MpsSimulation<Dim>::pressureForOutput() const {
   // Mirrored walls have no pressure of their own: show the mean of what their fluid neighbours gave them
   // in the last step, weighted by w (Adami et al. 2012's wall pressure), from the last step's pairs.
   if (!mirroredWalls() || pairCount_.size() != x_.size()) return p;
-  std::vector<double> weight(x_.size(), 0.0);
-  for (std::size_t i = 0; i < x_.size(); ++i) {
-    if (type_[i] != ParticleType::Fluid) continue;
-    for (const auto& q : pairs(i))
-      if (type_[q.j] != ParticleType::Fluid) {
-        p[q.j] += q.wGradient * mirroredPressure(i, q);
-        weight[q.j] += q.wGradient;
-      }
-  }
-  for (std::size_t j = 0; j < x_.size(); ++j)
-    if (weight[j] > 0.0) p[j] /= weight[j];
+  // Summed over a fixed number of particle ranges in parallel, each into its own arrays, then range by
+  // range: the same bits for any thread count.
+  const std::size_t n = x_.size(), ranges = 4;
+  std::vector<double> sum(ranges * n, 0.0), weight(ranges * n, 0.0);
+  tbb::parallel_for(std::size_t{0}, ranges, [&](std::size_t c) {
+    double* sumOf = sum.data() + c * n;
+    double* weightOf = weight.data() + c * n;
+    for (std::size_t i = c * n / ranges; i < (c + 1) * n / ranges; ++i) {
+      if (type_[i] != ParticleType::Fluid) continue;
+      for (const auto& q : pairs(i))
+        if (type_[q.j] != ParticleType::Fluid) {
+          sumOf[q.j] += q.wGradient * mirroredPressure(i, q);
+          weightOf[q.j] += q.wGradient;
+        }
+    }
+  });
+  parallelFor(n, [&](std::size_t j) {
+    double total = 0.0, w = 0.0;
+    for (std::size_t c = 0; c < ranges; ++c) {
+      total += sum[c * n + j];
+      w += weight[c * n + j];
+    }
+    if (w > 0.0) p[j] += total / w;
+  });
   return p;
 }
 
