@@ -45,6 +45,7 @@ struct Measured {
   double surfaceMs = 0.0;  ///< mean ms per surface, when made
   render::SurfaceTimes surfaceSplit;  ///< mean ms per surface in each stage
   double snapshotMs = 0.0;            ///< mean ms per snapshot taken for a surface (in surfaceMs)
+  long rebuilds = 0;                  ///< steps whose neighbour lists were rebuilt after the collisions
   std::array<double, sim::PhaseTimes::Count> phaseMs{};  ///< wall ms per step in each phase
 };
 
@@ -64,7 +65,7 @@ Measured measure(const sim::Scene& scene, const app::SceneGeometry& geometry, Wi
   while (simulation->time() < until - 1e-12) {
     // As `mpscave run` steps live: at the stable step, not cut to land on the frame times; a surface of
     // the first state at or after each frame time.
-    simulation->step(until - simulation->time());
+    m.rebuilds += simulation->step(until - simulation->time()).neighbourListRebuilt;
     ++m.steps;
     if (simulation->time() < next - 1e-12) continue;
     if (surface) {
@@ -160,11 +161,12 @@ int main(int argc, char** argv) {
     }
   // Where a step's time goes (the simulation alone) and a surface's (ms per surface by stage): what to
   // speed up for a scene that is not live.
-  std::printf("\n%-28s %8s |", "ms per step, by phase", "ms/step");
+  std::printf("\n%-28s %8s %8s |", "ms per step, by phase", "ms/step", "rebuilt");
   for (int p = 0; p < sim::PhaseTimes::Count; ++p) std::printf(" %14.14s", sim::PhaseTimes::name(p));
   std::printf(" %14s | %9s %9s %9s %9s\n", "other", "snapshot", "rasterise", "filter", "mesh");
   for (const auto& [name, m] : split) {
-    std::printf("%-28s %8.2f |", name.c_str(), m.msPerStep);
+    std::printf("%-28s %8.2f %7.0f%% |", name.c_str(), m.msPerStep,
+                m.steps ? 100.0 * static_cast<double>(m.rebuilds) / static_cast<double>(m.steps) : 0.0);
     double phases = 0.0;
     for (double ms : m.phaseMs) {
       std::printf(" %14.2f", ms);

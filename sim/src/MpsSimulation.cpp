@@ -6,7 +6,6 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -331,7 +330,7 @@ class MpsSimulation final : public Simulation {
   std::vector<ParticleType> type_;
   std::vector<std::uint32_t> id_;
   std::vector<std::uint8_t> surface_;
-  std::vector<std::uint8_t> changed_;  // by the last collision pass
+  std::vector<std::uint8_t> changed_, affected_;  // by the last collision pass, and their neighbours
   std::vector<std::uint8_t> driven_;  // 1 + index of the inflow moving the particle this step, or 0
   std::vector<double> inflowTravel_;  // per inflow: distance its newest layer has moved, m
   std::uint32_t nextId_ = 0;
@@ -780,7 +779,7 @@ void MpsSimulation<Dim>::collide(double dt) {
     const double fastest = std::sqrt(parallelMax(n, [&](std::size_t i) { return vStar_[i].squaredNorm(); }));
     parallelFor(n, [&](std::size_t i) {
       passDv_[i] = Vec::Zero();
-      if (type_[i] != ParticleType::Fluid || driven_[i]) return;
+      if (type_[i] != ParticleType::Fluid || driven_[i] || (pass > 0 && !affected_[i])) return;
       const double reach2 = dc2 + std::pow(dt * (vStar_[i].norm() + fastest), 2);
       Vec dv = Vec::Zero();
       for (std::uint32_t j : neighbours(i)) {
@@ -789,17 +788,24 @@ void MpsSimulation<Dim>::collide(double dt) {
       }
       passDv_[i] = dv;
     });
-    std::atomic<bool> any{false};
     parallelFor(n, [&](std::size_t i) {
-      const bool moved = !passDv_[i].isZero();
-      changed_[i] = moved;
-      if (!moved) return;
+      changed_[i] = !passDv_[i].isZero();
+      if (!changed_[i]) return;
       vStar_[i] += passDv_[i];
       xStar_[i] += dt * passDv_[i];
       dv_[i] += passDv_[i];
-      any.store(true, std::memory_order_relaxed);
     });
-    if (!any.load()) break;
+    if (pass + 1 == scene_.collisionPasses) break;
+    // The next pass looks at the changed particles and their neighbours (a fluid pair is in both lists).
+    affected_.assign(n, 0);
+    bool any = false;
+    for (std::size_t i = 0; i < n; ++i)
+      if (changed_[i]) {
+        any = true;
+        affected_[i] = 1;
+        for (std::uint32_t j : neighbours(i)) affected_[j] = 1;
+      }
+    if (!any) break;
   }
 }
 
