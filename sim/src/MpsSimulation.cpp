@@ -1100,7 +1100,8 @@ StepReport MpsSimulation<Dim>::step(double limit) {
     if (reMax_ + 2.0 * moved > listRadius_) {
       PhaseTimer timer(times_, PhaseTimes::Neighbours);
       listRadius_ = reMax_ + 2.0 * moved + 0.01 * l0_;
-      grid_->buildLists(xStar_, type_, listCentres(), listRadius_, nb_, maskOf(ParticleType::Wall));
+      // In the bins of the sort (each particle within `moved` of its bin): still in cell order.
+      grid_->relist(xStar_, type_, listCentres(), listRadius_, nb_, maskOf(ParticleType::Wall), moved);
       if (scene_.nu > 0) listPositions_ = xStar_;
       report.neighbourListRebuilt = skinShort = true;
     }

@@ -181,10 +181,29 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
   } else {
     bin(x);
   }
-  // Particles out of cell order (moved since they were sorted: the collisions' rebuild, lists at the
-  // previous positions) are reached through a cell-ordered index, and each list is sorted after.
-  const bool indirect = !sorted && !std::is_sorted(cellOfParticle_.begin(), cellOfParticle_.end());
-  if (indirect) orderByCell(inCellOrder_);
+  // Particles out of cell order (moved since they were sorted: lists at the previous positions) are
+  // reached through a cell-ordered index, and each list is sorted after.
+  indirect_ = !sorted && !std::is_sorted(cellOfParticle_.begin(), cellOfParticle_.end());
+  if (indirect_) orderByCell(inCellOrder_);
+  list(x, type, centres, radius, 0.0, out, nearFluidOnly);
+}
+
+template <int Dim>
+void NeighbourGrid<Dim>::relist(const std::vector<Vec>& x, const std::vector<ParticleType>& type,
+                                TypeMask centres, double radius, NeighbourLists& out, TypeMask nearFluidOnly,
+                                double moved) {
+  assert(cellOfParticle_.size() == x.size() && "NeighbourGrid::relist: without a buildLists before");
+  list(x, type, centres, radius, moved, out, nearFluidOnly);
+}
+
+template <int Dim>
+void NeighbourGrid<Dim>::list(const std::vector<Vec>& x, const std::vector<ParticleType>& type,
+                              TypeMask centres, double radius, double moved, NeighbourLists& out,
+                              TypeMask nearFluidOnly) {
+  const bool indirect = indirect_;
+  // A particle's bin is where it was up to `moved` ago: a pair closer than the radius now lies in bins
+  // within radius + moved of each other.
+  const double reachRadius = radius + moved;
   if (nearFluidOnly) {
     // Cells within a list radius of a cell holding fluid: every particle with fluid in its list. A
     // separable dilation, one sweep per axis, over the box of the fluid cells grown by that reach only:
@@ -192,7 +211,7 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
     const std::size_t cells = cellStart_.size() - 1;
     cellHasFluid_.assign(cells, 0);
     dilated_.assign(cells, 0);
-    const std::int64_t grow = static_cast<std::int64_t>(std::ceil(radius / cellSize_));
+    const std::int64_t grow = static_cast<std::int64_t>(std::ceil(reachRadius / cellSize_));
     // The box from the fluid's extent: a cell index grows with the position, so the extreme positions
     // lie in the extreme cells.
     Vec low = Vec::Constant(std::numeric_limits<double>::infinity()), high = -low;
@@ -262,7 +281,7 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
   }
 
   const double r2 = radius * radius;
-  const int reach = static_cast<int>(std::ceil(radius / cellSize_));
+  const int reach = static_cast<int>(std::ceil(reachRadius / cellSize_));
   const std::size_t n = x.size();
   out.offsets.assign(n + 1, 0);
 

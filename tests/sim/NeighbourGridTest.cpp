@@ -33,11 +33,12 @@ CellOrdered<Dim> inCellOrder(NeighbourGrid<Dim>& grid, const std::vector<Eigen::
 /// cell edge over the radius (the simulation's 0.52 searches two cells each way). `vectorScan`: the grid
 /// may scan eight candidates at a time (where the processor has AVX2), or scans one at a time.
 /// `upper`: the box's far corner (the unit box by default; its longer axis after the first is the slowest
-/// of the cell order).
+/// of the cell order). `keepBins`: listed once where sorted, then moved and listed again in those bins
+/// (relist, as after the collisions).
 template <int Dim>
-void checkAgainstBruteForce(int count, double moved = 0.0, double cellFraction = 1.0,
-                            bool vectorScan = true,
-                            Eigen::Matrix<double, Dim, 1> upper = Eigen::Matrix<double, Dim, 1>::Ones()) {
+void checkAgainstBruteForce(int count, double moved = 0.0, double cellFraction = 1.0, bool vectorScan = true,
+                            Eigen::Matrix<double, Dim, 1> upper = Eigen::Matrix<double, Dim, 1>::Ones(),
+                            bool keepBins = false) {
   using Vec = Eigen::Matrix<double, Dim, 1>;
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -50,11 +51,15 @@ void checkAgainstBruteForce(int count, double moved = 0.0, double cellFraction =
   NeighbourGrid<Dim> grid(Vec::Zero(), upper, cellFraction * radius);
   grid.setVectorScan(vectorScan);
   auto [sorted, sortedType] = inCellOrder(grid, x, type);
+  NeighbourLists lists;
+  if (keepBins) grid.buildLists(sorted, sortedType, kPressureTypes, radius, lists, 0, true);
   std::uniform_real_distribution<double> shift(-moved, moved);
   for (auto& p : sorted)
     for (int a = 0; a < Dim; ++a) p[a] = std::clamp(p[a] + shift(rng), 0.0, upper[a]);
-  NeighbourLists lists;
-  grid.buildLists(sorted, sortedType, kPressureTypes, radius, lists);
+  if (keepBins)
+    grid.relist(sorted, sortedType, kPressureTypes, radius, lists, 0, moved * std::sqrt(double(Dim)));
+  else
+    grid.buildLists(sorted, sortedType, kPressureTypes, radius, lists);
   for (int i = 0; i < count; ++i) {
     std::vector<std::uint32_t> expected;
     if (sortedType[i] != ParticleType::Dummy)
@@ -79,6 +84,16 @@ TEST(NeighbourGrid, MatchesBruteForceForParticlesThatMovedSinceTheSort) {
   // their neighbours there, and the pressure matrix lost its symmetry).
   checkAgainstBruteForce<2>(600, 0.055);
   checkAgainstBruteForce<3>(900, 0.055);
+}
+
+TEST(NeighbourGrid, RelistInTheSortsBinsMatchesBruteForceAfterTheParticlesMoved) {
+  // The collisions' rebuild: the bins of the sort kept, the search reaching as far as a particle moved.
+  const Eigen::Vector2d square(1.0, 1.0);
+  const Eigen::Vector3d room(1.0, 1.6, 0.35);
+  checkAgainstBruteForce<2>(1500, 0.03, 0.52, true, square, true);
+  checkAgainstBruteForce<3>(3000, 0.03, 0.52, true, room, true);
+  checkAgainstBruteForce<3>(3000, 0.03, 0.52, false, room, true);
+  checkAgainstBruteForce<3>(900, 0.055, 1.0, true, Eigen::Vector3d::Ones(), true);
 }
 
 TEST(NeighbourGrid, MatchesBruteForceWithCellsOfHalfTheRadius) {

@@ -50,6 +50,12 @@ class NeighbourGrid {
   void buildLists(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres,
                   double radius, NeighbourLists& out, TypeMask nearFluidOnly = 0, bool sorted = false);
 
+  /// Lists again, as buildLists, in the bins the last buildLists made, for particles that have moved at
+  /// most `moved` (m) since: the search reaches that much further instead of binning again, so particles
+  /// binned in cell order stay so and list as fast as after a sort, in increasing index order.
+  void relist(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres,
+              double radius, NeighbourLists& out, TypeMask nearFluidOnly, double moved);
+
   double cellSize() const { return cellSize_; }
 
   /// Whether buildLists may scan eight candidates at a time (on by default; the lists are the same either
@@ -59,6 +65,9 @@ class NeighbourGrid {
  private:
   std::int64_t cellOf(const Vec& x) const;
   void bin(const std::vector<Vec>& x);
+  /// The lists in the current bins, reaching radius + moved.
+  void list(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres, double radius,
+            double moved, NeighbourLists& out, TypeMask nearFluidOnly);
   /// order[k]: the particle at position k when the binned particles are sorted by cell (stable).
   void orderByCell(std::vector<std::uint32_t>& order);
 
@@ -76,6 +85,7 @@ class NeighbourGrid {
   std::vector<std::int64_t> sortedCells_;  ///< cellOfParticle_ in the order computeOrder gave
   std::vector<std::uint32_t> next_;
   std::vector<std::uint32_t> inCellOrder_;  ///< particle indices by cell, where they are out of order
+  bool indirect_ = false;                   ///< the bins are out of index order (inCellOrder_ holds them)
   std::vector<std::uint8_t> cellHasFluid_, dilated_;
   std::vector<std::vector<std::uint32_t>> chunkLists_;  ///< per chunk of particles, reused step to step
   std::vector<std::size_t> chunkUsed_;                  ///< entries of each chunk's list in use
