@@ -124,7 +124,11 @@ int main(int argc, char** argv) {
     if (e.path().extension() == ".json" && (only.empty() || e.path().stem() == only))
       files.push_back(e.path());
   std::sort(files.begin(), files.end());
-  std::vector<std::pair<std::string, Measured>> split;  // the simulation alone, per scene and solver
+  struct Split {
+    std::string name;          ///< scene and solver
+    Measured alone, surfaced;  ///< the simulation alone (its phases) and with a surface (its stages)
+  };
+  std::vector<Split> splits;
   std::printf("%-16s %-11s %4s %8s %13s %14s %12s %8s %14s %17s %10s  %s\n", "scene", "solver", "dim",
               "l0 (m)", "window (s)", "fluid", "steps/sim s", "ms/step", "sim s/wall s", "+surface s/wall s",
               "surface ms", "live?");
@@ -155,25 +159,25 @@ int main(int argc, char** argv) {
                   alone.msPerStep, alone.factor, withSurface.factor, withSurface.surfaceMs,
                   withSurface.factor >= 1.0 ? "yes" : "no: bake and play");
       std::fflush(stdout);
-      split.emplace_back(f.stem().string() + " " + sim::toString(scene.solver), alone);
-      split.back().second.surfaceSplit = withSurface.surfaceSplit;
-      split.back().second.snapshotMs = withSurface.snapshotMs;
+      splits.push_back({f.stem().string() + " " + sim::toString(scene.solver), alone, withSurface});
     }
   // Where a step's time goes (the simulation alone) and a surface's (ms per surface by stage): what to
   // speed up for a scene that is not live.
   std::printf("\n%-28s %8s %8s |", "ms per step, by phase", "ms/step", "rebuilt");
   for (int p = 0; p < sim::PhaseTimes::Count; ++p) std::printf(" %14.14s", sim::PhaseTimes::name(p));
   std::printf(" %14s | %9s %9s %9s %9s\n", "other", "snapshot", "rasterise", "filter", "mesh");
-  for (const auto& [name, m] : split) {
-    std::printf("%-28s %8.2f %7.0f%% |", name.c_str(), m.msPerStep,
+  for (const Split& split : splits) {
+    const Measured& m = split.alone;
+    const Measured& s = split.surfaced;
+    std::printf("%-28s %8.2f %7.0f%% |", split.name.c_str(), m.msPerStep,
                 m.steps ? 100.0 * static_cast<double>(m.rebuilds) / static_cast<double>(m.steps) : 0.0);
     double phases = 0.0;
     for (double ms : m.phaseMs) {
       std::printf(" %14.2f", ms);
       phases += ms;
     }
-    std::printf(" %14.2f | %9.2f %9.2f %9.2f %9.2f\n", m.msPerStep - phases, m.snapshotMs,
-                m.surfaceSplit.rasterise, m.surfaceSplit.filter, m.surfaceSplit.mesh);
+    std::printf(" %14.2f | %9.2f %9.2f %9.2f %9.2f\n", m.msPerStep - phases, s.snapshotMs,
+                s.surfaceSplit.rasterise, s.surfaceSplit.filter, s.surfaceSplit.mesh);
   }
   std::printf(
       "(%.2g simulated s of each scene, %d threads, a surface every 1/%g s; rendering not included; "

@@ -185,7 +185,7 @@ void NeighbourGrid<Dim>::buildLists(const std::vector<Vec>& x, const std::vector
   // reached through a cell-ordered index, and each list is sorted after.
   indirect_ = !sorted && !std::is_sorted(cellOfParticle_.begin(), cellOfParticle_.end());
   if (indirect_) orderByCell(inCellOrder_);
-  list(x, type, centres, radius, 0.0, out, nearFluidOnly);
+  listInBins(x, type, centres, radius, 0.0, out, nearFluidOnly);
 }
 
 template <int Dim>
@@ -193,13 +193,13 @@ void NeighbourGrid<Dim>::relist(const std::vector<Vec>& x, const std::vector<Par
                                 TypeMask centres, double radius, NeighbourLists& out, TypeMask nearFluidOnly,
                                 double moved) {
   assert(cellOfParticle_.size() == x.size() && "NeighbourGrid::relist: without a buildLists before");
-  list(x, type, centres, radius, moved, out, nearFluidOnly);
+  listInBins(x, type, centres, radius, moved, out, nearFluidOnly);
 }
 
 template <int Dim>
-void NeighbourGrid<Dim>::list(const std::vector<Vec>& x, const std::vector<ParticleType>& type,
-                              TypeMask centres, double radius, double moved, NeighbourLists& out,
-                              TypeMask nearFluidOnly) {
+void NeighbourGrid<Dim>::listInBins(const std::vector<Vec>& x, const std::vector<ParticleType>& type,
+                                    TypeMask centres, double radius, double moved, NeighbourLists& out,
+                                    TypeMask nearFluidOnly) {
   const bool indirect = indirect_;
   // A particle's bin is where it was up to `moved` ago: a pair closer than the radius now lies in bins
   // within radius + moved of each other.

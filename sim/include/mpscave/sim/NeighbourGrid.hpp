@@ -66,8 +66,8 @@ class NeighbourGrid {
   std::int64_t cellOf(const Vec& x) const;
   void bin(const std::vector<Vec>& x);
   /// The lists in the current bins, reaching radius + moved.
-  void list(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres, double radius,
-            double moved, NeighbourLists& out, TypeMask nearFluidOnly);
+  void listInBins(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres,
+                  double radius, double moved, NeighbourLists& out, TypeMask nearFluidOnly);
   /// order[k]: the particle at position k when the binned particles are sorted by cell (stable).
   void orderByCell(std::vector<std::uint32_t>& order);
 
