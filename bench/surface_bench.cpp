@@ -2,6 +2,7 @@
 //
 //   mpscave_bench_surface [--particles 50000,200000,500000] [--threads 1,2] [--scenes tank,dambreak]
 //                         [--rasteriser blocks,openvdb] [--repeat 3] [--quality]
+//                         [--snapshot out/particles_00140.vtu,...]
 //
 // Speed: ms per reconstruction split into rasterise / filter / mesh, triangles, active voxels, particles
 // per second per core, peak memory. Quality (--quality): for candidate settings, the lattice ball's volume
@@ -20,6 +21,7 @@
 #include <vector>
 
 #include "mpscave/render/Surface.hpp"
+#include "mpscave/sim/ParticleOutput.hpp"
 
 using namespace mpscave;
 using render::SurfaceSettings;
@@ -201,6 +203,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> rasterisers{"blocks"};
   int repeat = 3;
   bool quality = false;
+  std::vector<std::string> snapshots;
   app.add_option("--particles", sizes, "Particle counts")->delimiter(',');
   app.add_option("--threads", threadCounts, "Thread counts")->delimiter(',');
   app.add_option("--scenes", scenes, "tank, dambreak")
@@ -211,6 +214,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"blocks", "openvdb"}));
   app.add_option("--repeat", repeat, "Timed repetitions per case (best is reported)");
   app.add_flag("--quality", quality, "Quality-against-time table of candidate settings");
+  app.add_option("--snapshot", snapshots,
+                 "Particle files written by simulate (.vtu), measured at their own l0 instead of --scenes")
+      ->delimiter(',')
+      ->check(CLI::ExistingFile);
   CLI11_PARSE(app, argc, argv);
 
   if (quality) {
@@ -226,22 +233,28 @@ int main(int argc, char** argv) {
   std::printf("%-9s %-8s %9s %3s | %10s %9s %8s %9s | %9s %9s %12s %9s\n", "scene", "raster", "particles",
               "thr", "rasterise", "filter", "mesh", "total ms", "triangles", "voxels", "part/s/core",
               "peak MiB");
-  for (const auto& scene : scenes)
-    for (std::size_t n : sizes) {
-      const sim::Snapshot snap = scene == "tank" ? stillTank(n) : damBreak(n);
-      for (const auto& raster : rasterisers)
-        for (int threads : threadCounts) {
-          tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-          SurfaceSettings s = defaults;
-          s.rasteriser = raster == "openvdb" ? render::Rasteriser::OpenVdb : render::Rasteriser::Blocks;
-          render::SurfaceReconstructor rec(s);
-          const render::Surface r = timed(rec, snap, repeat);
-          std::printf("%-9s %-8s %9zu %3d | %10.1f %9.1f %8.1f %9.1f | %9zu %9zu %12.0f %9.0f\n",
-                      scene.c_str(), raster.c_str(), snap.size(), threads, r.times.rasterise, r.times.filter,
-                      r.times.mesh, r.times.total(), r.mesh.triangleCount(), r.levelSet->activeVoxelCount(),
-                      snap.size() / (r.times.total() / 1000.0) / threads, peakMemoryMiB());
-          std::fflush(stdout);
-        }
-    }
+  struct Case {
+    std::string name;
+    sim::Snapshot snapshot;
+  };
+  std::vector<Case> cases;
+  for (const auto& path : snapshots) cases.push_back({"file", sim::readVtu(path)});
+  if (snapshots.empty())
+    for (const auto& scene : scenes)
+      for (std::size_t n : sizes) cases.push_back({scene, scene == "tank" ? stillTank(n) : damBreak(n)});
+  for (const auto& [scene, snap] : cases)
+    for (const auto& raster : rasterisers)
+      for (int threads : threadCounts) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+        SurfaceSettings s = defaults;
+        s.rasteriser = raster == "openvdb" ? render::Rasteriser::OpenVdb : render::Rasteriser::Blocks;
+        render::SurfaceReconstructor rec(s);
+        const render::Surface r = timed(rec, snap, repeat);
+        std::printf("%-9s %-8s %9zu %3d | %10.1f %9.1f %8.1f %9.1f | %9zu %9zu %12.0f %9.0f\n", scene.c_str(),
+                    raster.c_str(), r.particles, threads, r.times.rasterise, r.times.filter, r.times.mesh,
+                    r.times.total(), r.mesh.triangleCount(), r.levelSet->activeVoxelCount(),
+                    r.particles / (r.times.total() / 1000.0) / threads, peakMemoryMiB());
+        std::fflush(stdout);
+      }
   return 0;
 }

@@ -82,8 +82,13 @@ void evaluateTile(const RasterJob& job, const std::vector<Eigen::Vector3f>& sort
       if (i0 > i1 || j0 > j1) continue;
       if constexpr (Dim == 3)
         if (u.z() + reach < 0.0f || u.z() - reach > kBlockDim - 1) continue;
-      std::array<float, kDim> dz2;
-      for (int k = 0; k < kDim; ++k) dz2[k] = Dim == 3 ? (k - u.z()) * (k - u.z()) : 0.0f;
+      // A row along z as one Eigen array: explicit SIMD (the compiler left the unrolled loop scalar).
+      using Row = Eigen::Array<float, kDim, 1>;
+      Row dz2;
+      if constexpr (Dim == 3)
+        dz2 = (Row::LinSpaced(0.0f, static_cast<float>(kDim - 1)) - u.z()).square();
+      else
+        dz2.setZero();
       for (int i = i0; i <= i1; ++i) {
         const float dx = i - u.x();
         for (int j = j0; j <= j1; ++j) {
@@ -91,21 +96,16 @@ void evaluateTile(const RasterJob& job, const std::vector<Eigen::Vector3f>& sort
           const float dxy = dx * dx + dy * dy;
           if (dxy >= reach2) continue;
           const int row = tileOffset<Dim>(i, j, 0);
-          float* a = &t.a[row];
+          Eigen::Map<Row> a(&t.a[row]);
           if (smooth) {
-            float* sx = &t.x[row];
-            float* sy = &t.y[row];
-            float* sz = &t.z[row];
-            for (int k = 0; k < kDim; ++k) {
-              const float q = std::max(0.0f, 1.0f - (dxy + dz2[k]) * invR2);
-              const float w = q * q * q;
-              a[k] += w;
-              sx[k] += w * u.x();
-              sy[k] += w * u.y();
-              sz[k] += w * u.z();
-            }
+            const Row q = (1.0f - (dxy + dz2) * invR2).max(0.0f);
+            const Row w = q * q * q;
+            a += w;
+            Eigen::Map<Row>(&t.x[row]) += w * u.x();
+            Eigen::Map<Row>(&t.y[row]) += w * u.y();
+            Eigen::Map<Row>(&t.z[row]) += w * u.z();
           } else {
-            for (int k = 0; k < kDim; ++k) a[k] = std::min(a[k], dxy + dz2[k]);
+            a = a.min(dxy + dz2);
           }
         }
       }

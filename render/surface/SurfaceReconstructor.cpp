@@ -13,6 +13,9 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <mutex>
 #include <sstream>
 
@@ -26,9 +29,25 @@ double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
+/// OpenVDB's trees allocate their upper nodes whole (a level-2 node of a float tree: 32^3 entries, 264 KB),
+/// and every surface builds and frees a dozen temporary trees (band mask, erosion, filter, mesher). With
+/// glibc's defaults the freed pages go back to the kernel at every surface and are faulted in again at the
+/// next (a room-sized surface: a quarter of its time in page faults). Freed memory is kept for reuse
+/// instead (the process holds the peak of its surfaces' memory, a few MB per surface's tens of thousands
+/// of voxels).
+void keepFreedMemory() {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);   // blocks below 32 MB from the heap, not from mmap
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);  // and the heap's top not given back below 256 MB free
+#endif
+}
+
 void initialiseOpenVdb() {
   static std::once_flag once;
-  std::call_once(once, [] { openvdb::initialize(); });
+  std::call_once(once, [] {
+    openvdb::initialize();
+    keepFreedMemory();
+  });
 }
 
 openvdb::FloatGrid::Ptr emptyGrid(double voxel, float band) {
@@ -107,6 +126,31 @@ void cutSlab(openvdb::FloatGrid& grid, float slabHalf) {
   openvdb::tools::pruneLevelSet(grid.tree());
 }
 
+/// The level set's gradient (up to the voxel size) at index-space point u: the trilinear interpolant of the
+/// central differences at the 8 voxels around u, which is the difference of two trilinear samples one voxel
+/// either side of u along each axis, from the 32 voxels that involves instead of 6 x 8 lookups.
+Eigen::Vector3d gradientAt(const openvdb::FloatGrid::ConstAccessor& accessor, const openvdb::Vec3d& u) {
+  const openvdb::Coord c0 = openvdb::Coord::floor(u);
+  const openvdb::Vec3d f = u - c0.asVec3d();
+  // v[i + 1][j + 1][k + 1] = phi(c0 + (i, j, k)) for i, j, k in -1..2 with at most one of them outside 0..1
+  double v[4][4][4];
+  for (int i = -1; i <= 2; ++i)
+    for (int j = -1; j <= 2; ++j)
+      for (int k = -1; k <= 2; ++k)
+        if ((i < 0 || i > 1) + (j < 0 || j > 1) + (k < 0 || k > 1) <= 1)
+          v[i + 1][j + 1][k + 1] = accessor.getValue(c0.offsetBy(i, j, k));
+  Eigen::Vector3d g = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j)
+      for (int k = 0; k < 2; ++k) {
+        const double w = (i ? f.x() : 1 - f.x()) * (j ? f.y() : 1 - f.y()) * (k ? f.z() : 1 - f.z());
+        const int a = i + 1, b = j + 1, c = k + 1;
+        g += w * Eigen::Vector3d(v[a + 1][b][c] - v[a - 1][b][c], v[a][b + 1][c] - v[a][b - 1][c],
+                                 v[a][b][c + 1] - v[a][b][c - 1]);
+      }
+  return g;
+}
+
 /// Outward counter-clockwise triangles (volumeToMesh winds clockwise seen from outside) and normals from
 /// the level set's gradient at each vertex.
 TriangleMesh toTriangleMesh(const openvdb::FloatGrid& grid, double adaptivity) {
@@ -124,24 +168,14 @@ TriangleMesh toTriangleMesh(const openvdb::FloatGrid& grid, double adaptivity) {
   for (const auto& q : quads) mesh.indices.insert(mesh.indices.end(), {q[0], q[3], q[2], q[0], q[2], q[1]});
 
   mesh.normals.resize(points.size());
-  const double d = grid.voxelSize()[0];
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, points.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
-        // The sampler keeps a reference to the accessor: a named one that outlives it, not a temporary.
         const openvdb::FloatGrid::ConstAccessor accessor = grid.getConstAccessor();
-        openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sample(
-            accessor, grid.transform());
         for (std::size_t i = r.begin(); i < r.end(); ++i) {
-          const openvdb::Vec3d p(points[i]);
-          openvdb::Vec3d g;
-          for (int a = 0; a < 3; ++a) {
-            openvdb::Vec3d e(0.0);
-            e[a] = d;
-            g[a] = sample.wsSample(p + e) - sample.wsSample(p - e);
-          }
-          const double len = g.length();
-          mesh.normals[i] =
-              len > 0 ? Eigen::Vector3f(g.x() / len, g.y() / len, g.z() / len) : Eigen::Vector3f(0, 0, 1);
+          const Eigen::Vector3d g =
+              gradientAt(accessor, grid.transform().worldToIndex(openvdb::Vec3d(points[i])));
+          const double len = g.norm();
+          mesh.normals[i] = len > 0 ? Eigen::Vector3f((g / len).cast<float>()) : Eigen::Vector3f(0, 0, 1);
         }
       });
   return mesh;
