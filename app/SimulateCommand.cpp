@@ -97,6 +97,7 @@ int runSimulateCommand(const SimulateOptions& options) {
     summary["mean_solver_iterations"] = r.meanIterations;
     summary["max_solver_iterations"] = r.maxIterations;
     summary["neighbour_list_rebuilds"] = r.neighbourRebuilds;
+    summary["relisted_particle_steps"] = r.relistedParticleSteps;
     summary["isolated_particle_steps"] = r.isolatedParticleSteps;
     progress.finish();
     if (!options.quiet) {

@@ -45,7 +45,7 @@ struct Measured {
   double surfaceMs = 0.0;  ///< mean ms per surface, when made
   render::SurfaceTimes surfaceSplit;  ///< mean ms per surface in each stage
   double snapshotMs = 0.0;            ///< mean ms per snapshot taken for a surface (in surfaceMs)
-  long rebuilds = 0;                  ///< steps whose neighbour lists were rebuilt after the collisions
+  double relisted = 0.0;              ///< particles listed again after the collisions / all particles, summed
   std::array<double, sim::PhaseTimes::Count> phaseMs{};  ///< wall ms per step in each phase
 };
 
@@ -65,7 +65,11 @@ Measured measure(const sim::Scene& scene, const app::SceneGeometry& geometry, Wi
   while (simulation->time() < until - 1e-12) {
     // As `mpscave run` steps live: at the stable step, not cut to land on the frame times; a surface of
     // the first state at or after each frame time.
-    m.rebuilds += simulation->step(until - simulation->time()).neighbourListRebuilt;
+    const std::size_t particles = simulation->particleCount(sim::ParticleType::Fluid) +
+                                  simulation->particleCount(sim::ParticleType::Wall) +
+                                  simulation->particleCount(sim::ParticleType::Dummy);
+    m.relisted += static_cast<double>(simulation->step(until - simulation->time()).relisted) /
+                  static_cast<double>(std::max<std::size_t>(1, particles));
     ++m.steps;
     if (simulation->time() < next - 1e-12) continue;
     if (surface) {
@@ -163,14 +167,14 @@ int main(int argc, char** argv) {
     }
   // Where a step's time goes (the simulation alone) and a surface's (ms per surface by stage): what to
   // speed up for a scene that is not live.
-  std::printf("\n%-28s %8s %8s |", "ms per step, by phase", "ms/step", "rebuilt");
+  std::printf("\n%-28s %8s %8s |", "ms per step, by phase", "ms/step", "relisted");
   for (int p = 0; p < sim::PhaseTimes::Count; ++p) std::printf(" %14.14s", sim::PhaseTimes::name(p));
   std::printf(" %14s | %9s %9s %9s %9s\n", "other", "snapshot", "rasterise", "filter", "mesh");
   for (const Split& split : splits) {
     const Measured& m = split.alone;
     const Measured& s = split.surfaced;
-    std::printf("%-28s %8.2f %7.0f%% |", split.name.c_str(), m.msPerStep,
-                m.steps ? 100.0 * static_cast<double>(m.rebuilds) / static_cast<double>(m.steps) : 0.0);
+    std::printf("%-28s %8.2f %7.1f%% |", split.name.c_str(), m.msPerStep,
+                m.steps ? 100.0 * m.relisted / static_cast<double>(m.steps) : 0.0);
     double phases = 0.0;
     for (double ms : m.phaseMs) {
       std::printf(" %14.2f", ms);

@@ -211,6 +211,8 @@ class MpsSimulation final : public Simulation {
   bool listForViscosity(bool particlesChanged);
   void predict(double dt);
   void collide(double dt);
+  /// The lists made good again after the collisions moved particles (see the definition).
+  void relistAfterCollisions(double dt, bool skinShort, StepReport& report);
   void computeSourceAndSurface(double dt);
   void assemble(double dt);
   /// Sets P = 0 for the unknowns that no Dirichlet particle reaches (after assemble).
@@ -331,6 +333,7 @@ class MpsSimulation final : public Simulation {
   std::vector<std::uint32_t> id_;
   std::vector<std::uint8_t> surface_;
   std::vector<std::uint8_t> changed_, affected_;  // by the last collision pass, and their neighbours
+  std::vector<std::uint32_t> movers_;             // moved past half the skin in the collisions
   std::vector<std::uint8_t> driven_;  // 1 + index of the inflow moving the particle this step, or 0
   std::vector<double> inflowTravel_;  // per inflow: distance its newest layer has moved, m
   std::uint32_t nextId_ = 0;
@@ -359,6 +362,8 @@ class MpsSimulation final : public Simulation {
   // correction's until the next step's viscosity): widened after a step that had to list again
   // (splashing flows move particles further in their collisions), narrowed slowly while none has to.
   double predictedSkin_ = 0.1;
+  /// l0: the list's skin without viscosity (relistAfterCollisions).
+  static constexpr double kLocalSkin = 0.1;
 
   double time_ = 0.0;
   std::int64_t step_ = 0;
@@ -1079,6 +1084,50 @@ void MpsSimulation<Dim>::checkState() const {
 }
 
 template <int Dim>
+void MpsSimulation<Dim>::relistAfterCollisions(double dt, bool skinShort, StepReport& report) {
+  // The lists hold the pairs within listRadius_ at U* before the collisions, which moved each particle by
+  // dt |dv|: a pair's distance changed by at most the sum of its two moves, so every pair now within
+  // reMax_ is still listed unless that sum passes the skin. Particles that moved more than half the skin
+  // ("movers") are listed again, and so is every particle now within the list radius of one (it may lack
+  // the mover). Without viscosity the skin is short (kLocalSkin): few particles move that far in their
+  // collisions, and shorter lists make the pair phases cheaper (the knee-deep room at Courant 0.5: a skin
+  // of 0.1 l0 instead of the 0.44 l0 that its worst collision set when all lists were made again, 39
+  // candidates a particle instead of 61). With viscosity the lists also serve the next step's viscous
+  // term when particles moved little (listForViscosity), so the skin follows how far they move.
+  const std::size_t n = x_.size();
+  const double skin = listRadius_ - reMax_;
+  const double threshold2 = std::pow(0.5 * skin / dt, 2);
+  movers_.clear();
+  double fastest2 = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double dv2 = dv_[i].squaredNorm();
+    fastest2 = std::max(fastest2, dv2);
+    if (dv2 > threshold2) movers_.push_back(static_cast<std::uint32_t>(i));
+  }
+  const bool viscous = scene_.nu > 0;
+  if (!movers_.empty()) {
+    PhaseTimer timer(times_, PhaseTimes::Neighbours);
+    const double moved = dt * std::sqrt(fastest2);
+    if (viscous || movers_.size() > n / 16) {
+      // All lists, the skin widened to the furthest move, in the sort's bins (still in cell order).
+      listRadius_ = reMax_ + 2.0 * moved + 0.01 * l0_;
+      grid_->relist(xStar_, type_, listCentres(), listRadius_, nb_, maskOf(ParticleType::Wall), moved);
+      if (viscous) listPositions_ = xStar_;
+      report.neighbourListRebuilt = skinShort = true;
+      report.relisted = n;
+    } else {
+      report.relisted = grid_->repair(xStar_, type_, listCentres(), listRadius_, nb_, moved, movers_);
+    }
+  }
+  // The skin widens after a step that had to list all again (splashing flows move particles further in
+  // their collisions) and narrows slowly while none has to.
+  if (viscous)
+    predictedSkin_ = skinShort ? std::min(0.5, 1.5 * predictedSkin_) : std::max(0.05, 0.98 * predictedSkin_);
+  else
+    predictedSkin_ = kLocalSkin;
+}
+
+template <int Dim>
 StepReport MpsSimulation<Dim>::step(double limit) {
   StepReport report;
   applyOpenBoundaries(report);
@@ -1091,22 +1140,7 @@ StepReport MpsSimulation<Dim>::step(double limit) {
   predict(dt);
   sortAndListNeighbours();
   collide(dt);
-  {
-    // The lists hold the pairs within listRadius_ at U* before the collisions: rebuild if the collisions
-    // moved particles further than the skin. The skin widens after a step that had to rebuild
-    // (splashing flows move particles further in their collisions) and narrows slowly while none has to.
-    const double moved =
-        dt * std::sqrt(parallelMax(x_.size(), [&](std::size_t i) { return dv_[i].squaredNorm(); }));
-    if (reMax_ + 2.0 * moved > listRadius_) {
-      PhaseTimer timer(times_, PhaseTimes::Neighbours);
-      listRadius_ = reMax_ + 2.0 * moved + 0.01 * l0_;
-      // In the bins of the sort (each particle within `moved` of its bin): still in cell order.
-      grid_->relist(xStar_, type_, listCentres(), listRadius_, nb_, maskOf(ParticleType::Wall), moved);
-      if (scene_.nu > 0) listPositions_ = xStar_;
-      report.neighbourListRebuilt = skinShort = true;
-    }
-    predictedSkin_ = skinShort ? std::min(0.5, 1.5 * predictedSkin_) : std::max(0.05, 0.98 * predictedSkin_);
-  }
+  relistAfterCollisions(dt, skinShort, report);
   computeSourceAndSurface(dt);
   assemble(dt);
   if (scene_.compressibility == 0.0) excludeClustersWithoutDirichlet(report);

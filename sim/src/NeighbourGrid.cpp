@@ -197,10 +197,133 @@ void NeighbourGrid<Dim>::relist(const std::vector<Vec>& x, const std::vector<Par
 }
 
 template <int Dim>
+auto NeighbourGrid<Dim>::lister(const std::vector<Vec>& x, const std::vector<ParticleType>& type,
+                                double radius, double moved, TypeMask nearFluidOnly) {
+  const double r2 = radius * radius;
+  const int reach = static_cast<int>(std::ceil((radius + moved) / cellSize_));
+  const std::size_t n = x.size();
+  const bool indirect = indirect_;
+
+  // Particles in cell order are scanned eight at a time in single precision where the processor can
+  // (AVX2), with the few candidates within rounding of the radius settled in double precision: the same
+  // lists as the scalar scan, bit for bit.
+#ifdef MPSCAVE_AVX2_SCAN
+  // Up to kVectorRows cell rows a particle (the simulation's cells of half the radius give 25 in 3D).
+  constexpr int kVectorRows = 64;
+  const bool vector =
+      vectorScan_ && !indirect && haveAvx2() && std::pow(2 * reach + 1, Dim - 1) <= kVectorRows;
+  float lo2 = 0.0f, hi2 = 0.0f;
+  struct Exact {
+    const std::vector<Vec>* x;
+    Vec centre;
+    double r2;
+  };
+  if (vector) {
+    constexpr std::size_t kPad = 8;  // a row's last load of eight may reach past the last particle
+    for (int a = 0; a < Dim; ++a) scan_[a].resize(n + kPad, 0.0f);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
+      for (std::size_t i = range.begin(); i != range.end(); ++i)
+        for (int a = 0; a < Dim; ++a) scan_[a][i] = static_cast<float>(x[i][a] - lower_[a]);
+    });
+    // Each coordinate is off by at most half a unit in the last place of the grid's extent (2^-24 of it),
+    // a difference by twice that plus its own rounding, the sum of squares by a few units of 2^-24 of
+    // itself: 2^-20 of the extent and of the radius bounds them all, with room.
+    double extent = 0.0;
+    for (int a = 0; a < Dim; ++a) extent = std::max(extent, static_cast<double>(dims_[a]) * cellSize_);
+    const double margin = std::ldexp(extent + radius, -20);
+    lo2 = static_cast<float>(radius > margin ? (radius - margin) * (radius - margin) : 0.0);
+    hi2 = static_cast<float>((radius + margin) * (radius + margin));
+  }
+#endif
+
+  // Lists the particles within the radius of particle i into `list` from index `used` on, cell row by cell
+  // row (growing it as needed); returns the new end. Each candidate is written and the end advanced by
+  // the comparison's result, without a branch: about a quarter pass, too unpredictable to branch on.
+  return [this, &x, &type, nearFluidOnly, r2, reach, indirect
+#ifdef MPSCAVE_AVX2_SCAN
+          ,
+          vector, lo2, hi2
+#endif
+  ](std::size_t i, std::vector<std::uint32_t>& list, std::size_t used) {
+    if ((maskOf(type[i]) & nearFluidOnly) && !cellHasFluid_[static_cast<std::size_t>(cellOfParticle_[i])])
+      return used;
+    const Vec xi = x[i];
+    Eigen::Matrix<std::int64_t, Dim, 1> lo, hi;
+    for (int a = 0; a < Dim; ++a) {
+      const auto c = static_cast<std::int64_t>((xi[a] - lower_[a]) / cellSize_);
+      lo[a] = std::max<std::int64_t>(0, c - reach);
+      hi[a] = std::min<std::int64_t>(dims_[a] - 1, c + reach);
+    }
+    const auto self = static_cast<std::uint32_t>(i);
+    // Rows along axis 0 are contiguous in cell order: scan each row's cell range in one sweep, the rows
+    // in increasing cell order (the slow axis outside), so that the list comes out in index order.
+    auto forEachRow = [&](auto&& visit) {
+      if constexpr (Dim == 2) {
+        for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) visit(cy * stride_[1]);
+      } else {
+        for (std::int64_t s = lo[slowAxis_]; s <= hi[slowAxis_]; ++s)
+          for (std::int64_t m = lo[middleAxis_]; m <= hi[middleAxis_]; ++m)
+            visit(s * stride_[slowAxis_] + m * stride_[middleAxis_]);
+      }
+    };
+#ifdef MPSCAVE_AVX2_SCAN
+    if (vector) {
+      const float* planes[Dim];
+      float centre[Dim];
+      for (int a = 0; a < Dim; ++a) {
+        planes[a] = scan_[a].data();
+        centre[a] = scan_[a][i];
+      }
+      const Exact exact{&x, xi, r2};
+      const ExactTest exactTest = [](const void* context, std::uint32_t k) {
+        const auto& c = *static_cast<const Exact*>(context);
+        return ((*c.x)[k] - c.centre).squaredNorm() < c.r2;
+      };
+      std::uint32_t begin[kVectorRows], end[kVectorRows];
+      int rows = 0;
+      std::uint32_t length = 0;
+      auto add = [&](std::int64_t base) {
+        begin[rows] = cellStart_[static_cast<std::size_t>(base + lo[0])];
+        end[rows] = cellStart_[static_cast<std::size_t>(base + hi[0] + 1)];
+        length += end[rows] - begin[rows];
+        ++rows;
+      };
+      forEachRow(add);
+      if (list.size() < used + length + 8) list.resize(2 * (used + length + 8));
+      return used + scanRowsAvx2<Dim>(planes, centre, lo2, hi2, begin, end, rows, self, list.data() + used,
+                                      exactTest, &exact);
+    }
+#endif
+    auto row = [&](std::int64_t base) {
+      const std::uint32_t b = cellStart_[static_cast<std::size_t>(base + lo[0])];
+      const std::uint32_t e = cellStart_[static_cast<std::size_t>(base + hi[0] + 1)];
+      if (list.size() < used + (e - b)) list.resize(2 * (used + (e - b)));
+      std::uint32_t* slot = list.data();
+      auto scan = [&](auto particleAt) {
+        for (std::uint32_t k = b; k < e; ++k) {
+          const std::uint32_t j = particleAt(k);
+          slot[used] = j;
+          used += static_cast<std::size_t>(((x[j] - xi).squaredNorm() < r2) & (j != self));
+        }
+      };
+      if (indirect)
+        scan([&](std::uint32_t k) { return inCellOrder_[k]; });
+      else
+        scan([](std::uint32_t k) { return k; });
+    };
+    const std::size_t first = used;
+    forEachRow(row);
+    if (indirect)
+      std::sort(list.begin() + static_cast<std::ptrdiff_t>(first),
+                list.begin() + static_cast<std::ptrdiff_t>(used));
+    return used;
+  };
+}
+
+template <int Dim>
 void NeighbourGrid<Dim>::listInBins(const std::vector<Vec>& x, const std::vector<ParticleType>& type,
                                     TypeMask centres, double radius, double moved, NeighbourLists& out,
                                     TypeMask nearFluidOnly) {
-  const bool indirect = indirect_;
   // A particle's bin is where it was up to `moved` ago: a pair closer than the radius now lies in bins
   // within radius + moved of each other.
   const double reachRadius = radius + moved;
@@ -280,120 +403,9 @@ void NeighbourGrid<Dim>::listInBins(const std::vector<Vec>& x, const std::vector
     }
   }
 
-  const double r2 = radius * radius;
-  const int reach = static_cast<int>(std::ceil(reachRadius / cellSize_));
   const std::size_t n = x.size();
   out.offsets.assign(n + 1, 0);
-
-  // Particles in cell order are scanned eight at a time in single precision where the processor can
-  // (AVX2), with the few candidates within rounding of the radius settled in double precision: the same
-  // lists as the scalar scan, bit for bit.
-#ifdef MPSCAVE_AVX2_SCAN
-  // Up to kVectorRows cell rows a particle (the simulation's cells of half the radius give 25 in 3D).
-  constexpr int kVectorRows = 64;
-  const bool vector =
-      vectorScan_ && !indirect && haveAvx2() && std::pow(2 * reach + 1, Dim - 1) <= kVectorRows;
-  float lo2 = 0.0f, hi2 = 0.0f;
-  struct Exact {
-    const std::vector<Vec>* x;
-    Vec centre;
-    double r2;
-  };
-  if (vector) {
-    constexpr std::size_t kPad = 8;  // a row's last load of eight may reach past the last particle
-    for (int a = 0; a < Dim; ++a) scan_[a].resize(n + kPad, 0.0f);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
-      for (std::size_t i = range.begin(); i != range.end(); ++i)
-        for (int a = 0; a < Dim; ++a) scan_[a][i] = static_cast<float>(x[i][a] - lower_[a]);
-    });
-    // Each coordinate is off by at most half a unit in the last place of the grid's extent (2^-24 of it),
-    // a difference by twice that plus its own rounding, the sum of squares by a few units of 2^-24 of
-    // itself: 2^-20 of the extent and of the radius bounds them all, with room.
-    double extent = 0.0;
-    for (int a = 0; a < Dim; ++a) extent = std::max(extent, static_cast<double>(dims_[a]) * cellSize_);
-    const double margin = std::ldexp(extent + radius, -20);
-    lo2 = static_cast<float>(radius > margin ? (radius - margin) * (radius - margin) : 0.0);
-    hi2 = static_cast<float>((radius + margin) * (radius + margin));
-  }
-#endif
-
-  // Lists the particles within the radius of particle i into `list` from index `used` on, cell row by cell
-  // row (growing it as needed); returns the new end. Each candidate is written and the end advanced by
-  // the comparison's result, without a branch: about a quarter pass, too unpredictable to branch on.
-  auto listOne = [&](std::size_t i, std::vector<std::uint32_t>& list, std::size_t used) {
-    if ((maskOf(type[i]) & nearFluidOnly) && !cellHasFluid_[static_cast<std::size_t>(cellOfParticle_[i])])
-      return used;
-    const Vec xi = x[i];
-    Eigen::Matrix<std::int64_t, Dim, 1> lo, hi;
-    for (int a = 0; a < Dim; ++a) {
-      const auto c = static_cast<std::int64_t>((xi[a] - lower_[a]) / cellSize_);
-      lo[a] = std::max<std::int64_t>(0, c - reach);
-      hi[a] = std::min<std::int64_t>(dims_[a] - 1, c + reach);
-    }
-    const auto self = static_cast<std::uint32_t>(i);
-    // Rows along axis 0 are contiguous in cell order: scan each row's cell range in one sweep, the rows
-    // in increasing cell order (the slow axis outside), so that the list comes out in index order.
-    auto forEachRow = [&](auto&& visit) {
-      if constexpr (Dim == 2) {
-        for (std::int64_t cy = lo[1]; cy <= hi[1]; ++cy) visit(cy * stride_[1]);
-      } else {
-        for (std::int64_t s = lo[slowAxis_]; s <= hi[slowAxis_]; ++s)
-          for (std::int64_t m = lo[middleAxis_]; m <= hi[middleAxis_]; ++m)
-            visit(s * stride_[slowAxis_] + m * stride_[middleAxis_]);
-      }
-    };
-#ifdef MPSCAVE_AVX2_SCAN
-    if (vector) {
-      const float* planes[Dim];
-      float centre[Dim];
-      for (int a = 0; a < Dim; ++a) {
-        planes[a] = scan_[a].data();
-        centre[a] = scan_[a][i];
-      }
-      const Exact exact{&x, xi, r2};
-      const ExactTest exactTest = [](const void* context, std::uint32_t k) {
-        const auto& c = *static_cast<const Exact*>(context);
-        return ((*c.x)[k] - c.centre).squaredNorm() < c.r2;
-      };
-      std::uint32_t begin[kVectorRows], end[kVectorRows];
-      int rows = 0;
-      std::uint32_t length = 0;
-      auto add = [&](std::int64_t base) {
-        begin[rows] = cellStart_[static_cast<std::size_t>(base + lo[0])];
-        end[rows] = cellStart_[static_cast<std::size_t>(base + hi[0] + 1)];
-        length += end[rows] - begin[rows];
-        ++rows;
-      };
-      forEachRow(add);
-      if (list.size() < used + length + 8) list.resize(2 * (used + length + 8));
-      return used + scanRowsAvx2<Dim>(planes, centre, lo2, hi2, begin, end, rows, self, list.data() + used,
-                                      exactTest, &exact);
-    }
-#endif
-    auto row = [&](std::int64_t base) {
-      const std::uint32_t b = cellStart_[static_cast<std::size_t>(base + lo[0])];
-      const std::uint32_t e = cellStart_[static_cast<std::size_t>(base + hi[0] + 1)];
-      if (list.size() < used + (e - b)) list.resize(2 * (used + (e - b)));
-      std::uint32_t* slot = list.data();
-      auto scan = [&](auto particleAt) {
-        for (std::uint32_t k = b; k < e; ++k) {
-          const std::uint32_t j = particleAt(k);
-          slot[used] = j;
-          used += static_cast<std::size_t>(((x[j] - xi).squaredNorm() < r2) & (j != self));
-        }
-      };
-      if (indirect)
-        scan([&](std::uint32_t k) { return inCellOrder_[k]; });
-      else
-        scan([](std::uint32_t k) { return k; });
-    };
-    const std::size_t first = used;
-    forEachRow(row);
-    if (indirect)
-      std::sort(list.begin() + static_cast<std::ptrdiff_t>(first),
-                list.begin() + static_cast<std::ptrdiff_t>(used));
-    return used;
-  };
+  const auto listOne = lister(x, type, radius, moved, nearFluidOnly);
 
   // One distance pass: each chunk of particles lists into its own buffer (in particle order), then the
   // counts' prefix sum places the chunks in the compressed rows.
@@ -421,6 +433,85 @@ void NeighbourGrid<Dim>::listInBins(const std::vector<Vec>& x, const std::vector
       std::copy(list, list + chunkUsed_[c], out.indices.begin() + out.offsets[c * kChunk]);
     }
   });
+}
+
+template <int Dim>
+std::size_t NeighbourGrid<Dim>::repair(const std::vector<Vec>& x, const std::vector<ParticleType>& type,
+                                       TypeMask centres, double radius, NeighbourLists& out, double moved,
+                                       const std::vector<std::uint32_t>& movers) {
+  assert(cellOfParticle_.size() == x.size() && "NeighbourGrid::repair: without a buildLists before");
+  const std::size_t n = x.size();
+  // Every particle listed here has a mover within the radius: none is left without a list for want of
+  // fluid (movers are the simulation's fluid), so the near-fluid test is not needed.
+  const auto listOne = lister(x, type, radius, moved, 0);
+  // The movers' lists, then every list centre in them (within the radius of a mover now) that is not a
+  // mover itself, in index order.
+  std::vector<std::uint32_t>& moverLists = moverLists_;
+  redoLength_.assign(n, kKept);
+  std::size_t used = 0;
+  for (std::uint32_t i : movers) {
+    const std::size_t before = used;
+    used = listOne(i, moverLists, used);
+    redoLength_[i] = static_cast<std::uint32_t>(used - before);
+  }
+  near_.clear();
+  for (std::size_t e = 0; e < used; ++e) {
+    const std::uint32_t j = moverLists[e];
+    if (redoLength_[j] == kKept && (maskOf(type[j]) & centres)) {
+      redoLength_[j] = kPending;
+      near_.push_back(j);
+    }
+  }
+  std::sort(near_.begin(), near_.end());
+  // Their lists in chunks of their own, in parallel.
+  constexpr std::size_t kChunk = 64;
+  const std::size_t chunks = (near_.size() + kChunk - 1) / kChunk;
+  if (chunkLists_.size() < chunks + 1) chunkLists_.resize(chunks + 1);
+  chunkUsed_.assign(chunks + 1, 0);
+  chunkUsed_[0] = used;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const auto& range) {
+    for (std::size_t c = range.begin(); c != range.end(); ++c) {
+      std::size_t end = 0;
+      for (std::size_t k = c * kChunk; k < std::min(near_.size(), (c + 1) * kChunk); ++k) {
+        const std::size_t before = end;
+        end = listOne(near_[k], chunkLists_[c + 1], end);
+        redoLength_[near_[k]] = static_cast<std::uint32_t>(end - before);
+      }
+      chunkUsed_[c + 1] = end;
+    }
+  });
+  // Where each new list lies: the movers' in the first buffer in their order, the others' by chunk.
+  redoFrom_.assign(n, nullptr);
+  {
+    const std::uint32_t* at = moverLists.data();
+    for (std::uint32_t i : movers) {
+      redoFrom_[i] = at;
+      at += redoLength_[i];
+    }
+    for (std::size_t c = 0; c < chunks; ++c) {
+      at = chunkLists_[c + 1].data();
+      for (std::size_t k = c * kChunk; k < std::min(near_.size(), (c + 1) * kChunk); ++k) {
+        redoFrom_[near_[k]] = at;
+        at += redoLength_[near_[k]];
+      }
+    }
+  }
+  // The new rows: kept lists copied from the old ones, new lists from the buffers.
+  kept_.offsets.swap(out.offsets);
+  kept_.indices.swap(out.indices);
+  out.offsets.resize(n + 1);
+  out.offsets[0] = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    out.offsets[i + 1] =
+        out.offsets[i] + (redoLength_[i] == kKept ? kept_.offsets[i + 1] - kept_.offsets[i] : redoLength_[i]);
+  out.indices.resize(out.offsets[n]);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 2048), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      const std::uint32_t* from = redoFrom_[i] ? redoFrom_[i] : kept_.indices.data() + kept_.offsets[i];
+      std::copy(from, from + (out.offsets[i + 1] - out.offsets[i]), out.indices.begin() + out.offsets[i]);
+    }
+  });
+  return movers.size() + near_.size();
 }
 
 template class NeighbourGrid<2>;

@@ -27,6 +27,7 @@ RunSummary runSimulation(Simulation& sim, double until, const RunCallbacks& call
     iterationSum += last.solverIterations;
     summary.maxIterations = std::max(summary.maxIterations, last.solverIterations);
     summary.neighbourRebuilds += last.neighbourListRebuilt;
+    summary.relistedParticleSteps += last.relisted;
     summary.isolatedParticleSteps += last.isolatedParticles;
     if (callbacks.onStep) callbacks.onStep(last, sim);
     if (sim.time() >= nextOutput() - eps) {

@@ -96,6 +96,60 @@ TEST(NeighbourGrid, RelistInTheSortsBinsMatchesBruteForceAfterTheParticlesMoved)
   checkAgainstBruteForce<3>(900, 0.055, 1.0, true, Eigen::Vector3d::Ones(), true);
 }
 
+TEST(NeighbourGrid, RepairListsTheMoversAndTheirNewNeighboursAgainAndKeepsTheOtherLists) {
+  // After the collisions moved a few particles (the others not): the movers' lists and those of every
+  // particle now within the radius of a mover are what brute force gives; every other list is kept as
+  // it was and still holds every particle within the radius.
+  using Vec = Eigen::Vector3d;
+  const Vec room(1.0, 1.6, 0.35);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Vec> x(3000);
+  for (auto& p : x) p = room.cwiseProduct(Vec(u(rng), u(rng), u(rng)));
+  std::vector<ParticleType> type(x.size(), ParticleType::Fluid);
+  for (std::size_t i = 0; i < x.size(); i += 7) type[i] = ParticleType::Dummy;
+  const double radius = 0.11, moved = 0.05;
+  NeighbourGrid<3> grid(Vec::Zero(), room, 0.52 * radius);
+  auto [sorted, sortedType] = inCellOrder(grid, x, type);
+  NeighbourLists lists;
+  grid.buildLists(sorted, sortedType, kPressureTypes, radius, lists, 0, true);
+  const NeighbourLists before = lists;
+  std::vector<std::uint32_t> movers;
+  std::uniform_real_distribution<double> shift(-moved, moved);
+  for (std::size_t i = 3; i < x.size(); i += 61) {
+    if (sortedType[i] != ParticleType::Fluid) continue;
+    movers.push_back(static_cast<std::uint32_t>(i));
+    for (int a = 0; a < 3; ++a) sorted[i][a] = std::clamp(sorted[i][a] + shift(rng), 0.0, room[a]);
+  }
+  const std::size_t relisted =
+      grid.repair(sorted, sortedType, kPressureTypes, radius, lists, moved * std::sqrt(3.0), movers);
+  std::size_t expectedRelisted = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    std::vector<std::uint32_t> expected;
+    bool nearMover = false;
+    if (sortedType[i] != ParticleType::Dummy)
+      for (std::size_t j = 0; j < x.size(); ++j)
+        if (j != i && (sorted[j] - sorted[i]).norm() < radius) {
+          expected.push_back(static_cast<std::uint32_t>(j));
+          nearMover = nearMover || std::binary_search(movers.begin(), movers.end(), j);
+        }
+    const bool mover = std::binary_search(movers.begin(), movers.end(), i);
+    const auto range = lists.of(i);
+    const std::vector<std::uint32_t> found(range.begin(), range.end());
+    if (mover || nearMover) {
+      ++expectedRelisted;
+      EXPECT_EQ(found, expected) << "particle " << i << (mover ? " (a mover)" : " (near a mover)");
+    } else {
+      const auto old = before.of(i);
+      EXPECT_EQ(found, std::vector<std::uint32_t>(old.begin(), old.end())) << "particle " << i << " (kept)";
+      EXPECT_TRUE(std::includes(found.begin(), found.end(), expected.begin(), expected.end()))
+          << "particle " << i;
+    }
+  }
+  EXPECT_GT(movers.size(), 30u);
+  EXPECT_EQ(relisted, expectedRelisted);
+}
+
 TEST(NeighbourGrid, MatchesBruteForceWithCellsOfHalfTheRadius) {
   checkAgainstBruteForce<2>(1500, 0.0, 0.52);
   checkAgainstBruteForce<3>(3000, 0.0, 0.52);

@@ -56,6 +56,15 @@ class NeighbourGrid {
   void relist(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres,
               double radius, NeighbourLists& out, TypeMask nearFluidOnly, double moved);
 
+  /// After the particles in `movers` (sorted, list centres) moved, and every particle at most `moved` (m)
+  /// since the last lists, in their bins: lists again the movers and every list centre now closer than
+  /// `radius` to one (its list may lack the mover), as relist would, and keeps the other lists as `out`
+  /// holds them. For a few movers: the cost is their lists and their neighbours', plus a copy of the rest.
+  /// Returns how many particles were listed again.
+  std::size_t repair(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres,
+                     double radius, NeighbourLists& out, double moved,
+                     const std::vector<std::uint32_t>& movers);
+
   double cellSize() const { return cellSize_; }
 
   /// Whether buildLists may scan eight candidates at a time (on by default; the lists are the same either
@@ -68,6 +77,10 @@ class NeighbourGrid {
   /// The lists in the current bins, reaching radius + moved.
   void listInBins(const std::vector<Vec>& x, const std::vector<ParticleType>& type, TypeMask centres,
                   double radius, double moved, NeighbourLists& out, TypeMask nearFluidOnly);
+  /// Lists one particle: lister(...)(i, buffer, used) appends i's list to buffer from `used` on and returns
+  /// the new end. The AVX2 scan's coordinates are prepared for x here.
+  auto lister(const std::vector<Vec>& x, const std::vector<ParticleType>& type, double radius, double moved,
+              TypeMask nearFluidOnly);
   /// order[k]: the particle at position k when the binned particles are sorted by cell (stable).
   void orderByCell(std::vector<std::uint32_t>& order);
 
@@ -89,6 +102,11 @@ class NeighbourGrid {
   std::vector<std::uint8_t> cellHasFluid_, dilated_;
   std::vector<std::vector<std::uint32_t>> chunkLists_;  ///< per chunk of particles, reused step to step
   std::vector<std::size_t> chunkUsed_;                  ///< entries of each chunk's list in use
+  // repair's scratch: the lists before it; per particle, its new list's length (or kKept) and where it lies
+  static constexpr std::uint32_t kKept = 0xffffffffu, kPending = 0xfffffffeu;
+  NeighbourLists kept_;
+  std::vector<std::uint32_t> redoLength_, near_, moverLists_;
+  std::vector<const std::uint32_t*> redoFrom_;
   std::vector<float> scan_[Dim];  ///< coordinates relative to lower_, single precision, for the vector scan
   bool vectorScan_ = true;
 };

@@ -15,7 +15,8 @@ struct RunSummary {
   std::size_t outputs = 0;
   int maxIterations = 0;
   double meanIterations = 0.0;
-  std::size_t neighbourRebuilds = 0;
+  std::size_t neighbourRebuilds = 0;       ///< steps whose lists were all made again after the collisions
+  std::size_t relistedParticleSteps = 0;  ///< sum over steps of particles listed again after the collisions
   std::size_t isolatedParticleSteps = 0;  ///< sum over steps of particles set to P = 0 as isolated
 };
 

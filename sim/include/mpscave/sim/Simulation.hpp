@@ -26,6 +26,7 @@ struct StepReport {
   std::size_t surfaceParticles = 0;   ///< Dirichlet (P = 0) particles
   std::size_t isolatedParticles = 0;  ///< in clusters without a Dirichlet particle: set to P = 0, not solved
   bool neighbourListRebuilt = false;  ///< particles moved further than the list's skin and it was rebuilt
+  std::size_t relisted = 0;           ///< particles whose lists were made again after the collisions
   std::size_t emitted = 0;            ///< fluid particles added by inflows before this step
   std::size_t removed = 0;            ///< fluid particles removed by outflows before this step
 };
