@@ -1,6 +1,8 @@
 // mpscave_bench_scenes: for every shipped scene (assets/scenes/*.json), the fluid particle count and how
 // fast it runs against real time: simulated seconds per wall second for the simulation alone and with a
-// water surface every frame (1/30 s), as `mpscave run` needs. >= 1 means the scene can run live.
+// water surface every frame (1/30 s), as `mpscave run` needs. >= 1 means the scene can run live. Then
+// as `mpscave run` runs live, with a thread of its own making the surfaces (the newest snapshot when it
+// is free), the two threads sharing the cores: the simulation's factor and how many frames were meshed.
 //
 // The window measured is [T, T + seconds], the scene first run to T unmeasured: T = --from, or by default
 // 0 for scenes without inflows and, for scenes with inflows (they fill up), the window that ends when the
@@ -15,9 +17,12 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <mutex>
+#include <thread>
 
 #include "SceneGeometry.hpp"   // app/: the scene's meshes as solids
 #include "SurfaceCommand.hpp"  // app/: surfaceSettingsFor, the one mapping of /water_surface
@@ -40,6 +45,8 @@ struct Window {
 /// One run over the window.
 struct Measured {
   double factor = 0.0;     ///< simulated seconds per wall second
+  long frames = 0;         ///< frame times passed (snapshots published)
+  long surfaces = 0;       ///< surfaces made
   long steps = 0;          ///< steps taken in the window
   double msPerStep = 0.0;  ///< wall ms per step
   double surfaceMs = 0.0;  ///< mean ms per surface, when made
@@ -83,9 +90,11 @@ Measured measure(const sim::Scene& scene, const app::SceneGeometry& geometry, Wi
       m.surfaceSplit.mesh += t.mesh;
       ++surfaces;
     }
+    ++m.frames;
     next = (std::floor(simulation->time() * fps + 1e-9) + 1.0) / fps;
   }
   m.surfaceMs = surfaces ? surfaceTotal / surfaces : 0.0;
+  m.surfaces = surfaces;
   for (double* stage :
        {&m.surfaceSplit.rasterise, &m.surfaceSplit.filter, &m.surfaceSplit.mesh, &m.snapshotMs})
     *stage = surfaces ? *stage / surfaces : 0.0;
@@ -97,6 +106,70 @@ Measured measure(const sim::Scene& scene, const app::SceneGeometry& geometry, Wi
                                  static_cast<double>(m.steps)
                            : 0.0;
   m.factor = (simulation->time() - w.from) / wall;
+  return m;
+}
+
+/// The window run as `mpscave run` runs live (app/RunCommand.cpp), but not paced to the wall clock: this
+/// thread steps and publishes a snapshot of the first state at or after each frame time, a surface
+/// thread meshes the newest one when it is free (the snapshots it is too slow for are skipped), the two
+/// sharing the cores. The factor is the simulation's; `surfaces` of `frames` were meshed.
+Measured measureThreaded(const sim::Scene& scene, const app::SceneGeometry& geometry, const Window& w,
+                         double fps) {
+  auto simulation = app::createSimulation(scene, geometry);
+  while (simulation->time() < w.from - 1e-12) simulation->step(w.from - simulation->time());
+  render::SurfaceReconstructor reconstructor(app::surfaceSettingsFor(scene.waterSurface));
+  std::mutex mutex;
+  std::condition_variable published;
+  std::shared_ptr<const sim::Snapshot> latest;
+  long frames = 0, surfaces = 0;
+  bool done = false;
+  double surfaceTotal = 0.0;
+  std::thread surfaceThread([&] {
+    long seen = 0;
+    while (true) {
+      std::shared_ptr<const sim::Snapshot> snapshot;
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        published.wait(lock, [&] { return done || frames > seen; });
+        if (frames == seen) break;
+        seen = frames;
+        snapshot = latest;
+      }
+      const auto t0 = Clock::now();
+      reconstructor.reconstruct(*snapshot);
+      std::lock_guard<std::mutex> lock(mutex);
+      surfaceTotal += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+      ++surfaces;
+    }
+  });
+  Measured m;
+  const auto start = Clock::now();
+  double next = w.from;
+  while (simulation->time() < w.until - 1e-12) {
+    simulation->step(w.until - simulation->time());
+    ++m.steps;
+    if (simulation->time() < next - 1e-12) continue;
+    auto snapshot = std::make_shared<const sim::Snapshot>(simulation->snapshot());
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      latest = std::move(snapshot);
+      ++frames;
+    }
+    published.notify_one();
+    next = (std::floor(simulation->time() * fps + 1e-9) + 1.0) / fps;
+  }
+  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    done = true;
+  }
+  published.notify_one();
+  surfaceThread.join();
+  m.factor = (simulation->time() - w.from) / wall;
+  m.msPerStep = m.steps ? 1e3 * wall / static_cast<double>(m.steps) : 0.0;
+  m.frames = frames;
+  m.surfaces = surfaces;
+  m.surfaceMs = surfaces ? surfaceTotal / static_cast<double>(surfaces) : 0.0;
   return m;
 }
 
@@ -133,9 +206,9 @@ int main(int argc, char** argv) {
     Measured alone, surfaced;  ///< the simulation alone (its phases) and with a surface (its stages)
   };
   std::vector<Split> splits;
-  std::printf("%-16s %-11s %4s %8s %13s %14s %12s %8s %14s %17s %10s  %s\n", "scene", "solver", "dim",
-              "l0 (m)", "window (s)", "fluid", "steps/sim s", "ms/step", "sim s/wall s", "+surface s/wall s",
-              "surface ms", "live?");
+  std::printf("%-16s %-11s %4s %8s %13s %14s %12s %8s %14s %17s %10s %16s %12s  %s\n", "scene", "solver",
+              "dim", "l0 (m)", "window (s)", "fluid", "steps/sim s", "ms/step", "sim s/wall s",
+              "+surface s/wall s", "surface ms", "threads s/wall s", "surfaces", "live?");
   for (const auto& f : files)
     for (const std::string& solver : solvers) {
       sim::Scene scene = sim::loadScene(f.string());
@@ -152,16 +225,18 @@ int main(int argc, char** argv) {
       w.from = std::max(0.0, w.until - seconds);
       const Measured alone = measure(scene, geometry, w, fps, false);
       const Measured withSurface = measure(scene, geometry, w, fps, true);
+      const Measured threaded = measureThreaded(scene, geometry, w, fps);
       const std::string window =
           std::to_string(w.from).substr(0, 4) + "-" + std::to_string(w.until).substr(0, 4);
       const std::string fluid = w.fluidFrom == w.fluidUntil
                                     ? std::to_string(w.fluidFrom)
                                     : std::to_string(w.fluidFrom) + "-" + std::to_string(w.fluidUntil);
-      std::printf("%-16s %-11s %4d %8.4g %13s %14s %12.0f %8.2f %14.3f %17.3f %10.1f  %s\n",
+      const std::string meshed = std::to_string(threaded.surfaces) + "/" + std::to_string(threaded.frames);
+      std::printf("%-16s %-11s %4d %8.4g %13s %14s %12.0f %8.2f %14.3f %17.3f %10.1f %16.3f %12s  %s\n",
                   f.stem().string().c_str(), sim::toString(scene.solver), scene.dimension, scene.l0,
                   window.c_str(), fluid.c_str(), static_cast<double>(alone.steps) / (w.until - w.from),
-                  alone.msPerStep, alone.factor, withSurface.factor, withSurface.surfaceMs,
-                  withSurface.factor >= 1.0 ? "yes" : "no: bake and play");
+                  alone.msPerStep, alone.factor, withSurface.factor, withSurface.surfaceMs, threaded.factor,
+                  meshed.c_str(), withSurface.factor >= 1.0 ? "yes" : "no: bake and play");
       std::fflush(stdout);
       splits.push_back({f.stem().string() + " " + sim::toString(scene.solver), alone, withSurface});
     }
