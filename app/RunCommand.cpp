@@ -198,7 +198,7 @@ class Pipeline final : public WaterFrames {
             if (stop_) break;
           }
         }
-        auto snap = std::make_shared<const sim::Snapshot>(sim_->snapshot());
+        auto snap = std::make_shared<const sim::Snapshot>(sim_->fluidSnapshot());  // for the surface alone
         std::lock_guard<std::mutex> lock(mutex_);
         if (lockStep_) {
           pending_.push_back(snap);

@@ -81,7 +81,7 @@ Measured measure(const sim::Scene& scene, const app::SceneGeometry& geometry, Wi
     if (simulation->time() < next - 1e-12) continue;
     if (surface) {
       const auto t0 = Clock::now();
-      const sim::Snapshot snapshot = simulation->snapshot();
+      const sim::Snapshot snapshot = simulation->fluidSnapshot();
       m.snapshotMs += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       const render::SurfaceTimes t = reconstructor.reconstruct(snapshot)->times;
       surfaceTotal += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -149,7 +149,7 @@ Measured measureThreaded(const sim::Scene& scene, const app::SceneGeometry& geom
     simulation->step(w.until - simulation->time());
     ++m.steps;
     if (simulation->time() < next - 1e-12) continue;
-    auto snapshot = std::make_shared<const sim::Snapshot>(simulation->snapshot());
+    auto snapshot = std::make_shared<const sim::Snapshot>(simulation->fluidSnapshot());
     {
       std::lock_guard<std::mutex> lock(mutex);
       latest = std::move(snapshot);

@@ -181,6 +181,7 @@ class MpsSimulation final : public Simulation {
   std::int64_t stepCount() const override { return step_; }
   std::size_t particleCount(ParticleType t) const override { return counts_[static_cast<int>(t)]; }
   Snapshot snapshot() const override;
+  Snapshot fluidSnapshot() const override;
   Diagnostics diagnostics() const override;
   const PhaseTimes& phaseTimes() const override { return times_; }
   const Scene& scene() const override { return scene_; }
@@ -1192,6 +1193,31 @@ Snapshot MpsSimulation<Dim>::snapshot() const {
     pressureField[k] = static_cast<float>(pressure[i]);
     density[k] = static_cast<float>(n_[i] / k_.n0Gradient);
     surface[k] = surface_[i];
+  });
+  return s;
+}
+
+template <int Dim>
+Snapshot MpsSimulation<Dim>::fluidSnapshot() const {
+  Snapshot s;
+  s.dimension = Dim;
+  s.time = time_;
+  s.step = step_;
+  s.l0 = l0_;
+  std::vector<std::uint32_t> slot(nextId_, kNoSlot);
+  for (std::size_t i = 0; i < x_.size(); ++i)
+    if (type_[i] == ParticleType::Fluid) slot[id_[i]] = static_cast<std::uint32_t>(i);
+  std::vector<std::uint32_t> byId;
+  byId.reserve(x_.size());
+  for (std::uint32_t i : slot)
+    if (i != kNoSlot) byId.push_back(i);
+  const std::size_t n = byId.size();
+  s.positions.assign(n, Eigen::Vector3f::Zero());
+  s.velocities.assign(n, Eigen::Vector3f::Zero());
+  s.types.assign(n, ParticleType::Fluid);
+  parallelFor(n, [&](std::size_t k) {
+    s.positions[k].head<Dim>() = x_[byId[k]].template cast<float>();
+    s.velocities[k].head<Dim>() = v_[byId[k]].template cast<float>();
   });
   return s;
 }

@@ -94,6 +94,29 @@ TEST(OpenBoundary, InflowVelocityIsHeldInsideItsZone) {
   EXPECT_GE(inZone, 30);
 }
 
+TEST(OpenBoundary, FluidSnapshotIsTheSnapshotsFluidInTheSameOrder) {
+  // With particles added by the inflow and removed by the outflow (ids with gaps), the live pipeline's
+  // snapshot for the surface holds the fluid of the whole snapshot, in its order, at the same positions.
+  auto sim = Simulation::create(parseScene(kChannel, "channel.json"));
+  std::size_t removed = 0;
+  while (sim->time() < 0.45) removed += sim->step().removed;
+  ASSERT_GT(removed, 0u);
+  const Snapshot all = sim->snapshot(), fluid = sim->fluidSnapshot();
+  ASSERT_EQ(fluid.size(), sim->particleCount(ParticleType::Fluid));
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    if (all.types[i] != ParticleType::Fluid) continue;
+    ASSERT_LT(k, fluid.size());
+    EXPECT_EQ(fluid.types[k], ParticleType::Fluid);
+    EXPECT_EQ(fluid.positions[k], all.positions[i]) << "fluid particle " << k;
+    EXPECT_EQ(fluid.velocities[k], all.velocities[i]) << "fluid particle " << k;
+    ++k;
+  }
+  EXPECT_EQ(k, fluid.size());
+  EXPECT_EQ(fluid.time, all.time);
+  EXPECT_EQ(fluid.l0, all.l0);
+}
+
 TEST(OpenBoundary, OutflowRemovesWaterThatEntersIt) {
   // A block of water moving right at 1 m/s into an outflow box: it empties, and what is left never lies
   // inside the box after a step.

@@ -74,6 +74,10 @@ class Simulation {
   virtual std::int64_t stepCount() const = 0;
   virtual std::size_t particleCount(ParticleType type) const = 0;
   virtual Snapshot snapshot() const = 0;
+  /// The fluid particles alone, positions and velocities in id order (the fluid of snapshot(), in the same
+  /// order), no fields: what a water surface needs (snapshot() also gathers every particle's fields and
+  /// the mirrored walls' pressure: 1 ms of the knee-deep room's 1.3, 30 times a simulated second live).
+  virtual Snapshot fluidSnapshot() const = 0;
   virtual Diagnostics diagnostics() const = 0;
   virtual const PhaseTimes& phaseTimes() const = 0;
   virtual const Scene& scene() const = 0;
