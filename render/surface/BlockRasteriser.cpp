@@ -264,6 +264,99 @@ bool rasterise(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch
 
 }  // namespace
 
+void smoothBand(std::vector<VoxelBlock>& blocks, int halfWidth, float band, int passes) {
+  const std::size_t n = blocks.size();
+  // The six face neighbours of every block (-1: none, all outside).
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keys(n);
+  for (std::size_t b = 0; b < n; ++b)
+    keys[b] = {packKey(blocks[b].origin / kBlockDim), static_cast<std::uint32_t>(b)};
+  std::sort(keys.begin(), keys.end());
+  std::vector<std::array<std::int32_t, 6>> around(n);
+  for (std::size_t b = 0; b < n; ++b)
+    for (int f = 0; f < 6; ++f) {
+      Eigen::Vector3i c = blocks[b].origin / kBlockDim;
+      c[f / 2] += f % 2 ? 1 : -1;
+      const std::uint64_t key = packKey(c);
+      const auto it = std::lower_bound(keys.begin(), keys.end(), std::make_pair(key, std::uint32_t{0}));
+      around[b][f] = it != keys.end() && it->first == key ? static_cast<std::int32_t>(it->second) : -1;
+    }
+
+  // (1) Inside masks as 64 rows of 8 bits per block: row (x << 3) | y, bit z (blockOffset's order),
+  // eroded by one face step per pass.
+  using Mask = std::array<std::uint8_t, kBlockDim * kBlockDim>;
+  std::vector<Mask> mask(n), next(n);
+  for (std::size_t b = 0; b < n; ++b)
+    for (int row = 0; row < kBlockDim * kBlockDim; ++row) {
+      unsigned bits = 0;
+      for (int z = 0; z < kBlockDim; ++z)
+        bits |= static_cast<unsigned>(blocks[b].phi[row * kBlockDim + z] < 0.0f) << z;
+      mask[b][row] = static_cast<std::uint8_t>(bits);
+    }
+  const Mask none{};
+  for (int pass = 0; pass < halfWidth; ++pass) {
+    tbb::parallel_for(std::size_t{0}, n, [&](std::size_t b) {
+      const Mask& m = mask[b];
+      const auto side = [&](int f) -> const Mask& { return around[b][f] < 0 ? none : mask[around[b][f]]; };
+      const Mask &xm = side(0), &xp = side(1), &ym = side(2), &yp = side(3), &zm = side(4), &zp = side(5);
+      for (int x = 0; x < kBlockDim; ++x)
+        for (int y = 0; y < kBlockDim; ++y) {
+          const int row = (x << kBlockLog2) | y;
+          const unsigned r = m[row];
+          const unsigned below = (r << 1) | (zm[row] >> (kBlockDim - 1));
+          const unsigned above = (r >> 1) | ((zp[row] & 1u) << (kBlockDim - 1));
+          const unsigned left = x > 0 ? m[row - kBlockDim] : xm[row + (kBlockDim - 1) * kBlockDim];
+          const unsigned right =
+              x < kBlockDim - 1 ? m[row + kBlockDim] : xp[row - (kBlockDim - 1) * kBlockDim];
+          const unsigned front = y > 0 ? m[row - 1] : ym[row + kBlockDim - 1];
+          const unsigned back = y < kBlockDim - 1 ? m[row + 1] : yp[row - (kBlockDim - 1)];
+          next[b][row] = static_cast<std::uint8_t>(r & below & above & left & right & front & back);
+        }
+    });
+    mask.swap(next);
+  }
+  for (std::size_t b = 0; b < n; ++b)
+    for (int row = 0; row < kBlockDim * kBlockDim; ++row)
+      for (int z = 0; z < kBlockDim; ++z)
+        if ((mask[b][row] >> z) & 1u) blocks[b].phi[row * kBlockDim + z] = -band;
+
+  // (2) Smoothing: every band voxel becomes the mean of its six face neighbours (a missing block: +band).
+  std::vector<std::array<float, kBlockVoxels>> smoothed(n);
+  for (int pass = 0; pass < passes; ++pass) {
+    tbb::parallel_for(std::size_t{0}, n, [&](std::size_t b) {
+      const auto& phi = blocks[b].phi;
+      auto value = [&](int x, int y, int z) {
+        int f = -1;
+        if (x < 0)
+          f = 0, x += kBlockDim;
+        else if (x >= kBlockDim)
+          f = 1, x -= kBlockDim;
+        else if (y < 0)
+          f = 2, y += kBlockDim;
+        else if (y >= kBlockDim)
+          f = 3, y -= kBlockDim;
+        else if (z < 0)
+          f = 4, z += kBlockDim;
+        else if (z >= kBlockDim)
+          f = 5, z -= kBlockDim;
+        if (f < 0) return phi[blockOffset(x, y, z)];
+        return around[b][f] < 0 ? band : blocks[around[b][f]].phi[blockOffset(x, y, z)];
+      };
+      auto& out = smoothed[b];
+      for (int x = 0; x < kBlockDim; ++x)
+        for (int y = 0; y < kBlockDim; ++y)
+          for (int z = 0; z < kBlockDim; ++z) {
+            const float v = phi[blockOffset(x, y, z)];
+            out[blockOffset(x, y, z)] = std::abs(v) < band
+                                            ? (value(x - 1, y, z) + value(x + 1, y, z) + value(x, y - 1, z) +
+                                               value(x, y + 1, z) + value(x, y, z - 1) + value(x, y, z + 1)) /
+                                                  6.0f
+                                            : v;
+          }
+    });
+    for (std::size_t b = 0; b < n; ++b) blocks[b].phi = smoothed[b];
+  }
+}
+
 bool rasteriseBlocks(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch& scratch,
                      const std::atomic<bool>* cancel) {
   out.clear();

@@ -58,4 +58,15 @@ struct RasterScratch {
 bool rasteriseBlocks(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch& scratch,
                      const std::atomic<bool>* cancel);
 
+/// The narrow band of rasterised blocks, smoothed (no OpenVDB here either):
+/// (1) the voxels deeper inside the water than `halfWidth` voxels are set to -band, so that the band
+/// follows the surface and not the particles (rasterised fields never go below minus the particle radius
+/// inside): deep = every voxel within `halfWidth` face steps is inside (phi < 0), a voxel of a block not
+/// in `blocks` counting as outside (openvdb::tools::erodeActiveValues with NN_FACE on the inside mask);
+/// (2) `passes` Laplacian smoothing steps of the band's voxels (|phi| < band), each the mean of its six
+/// face neighbours: openvdb::tools::LevelSetFilter::laplacian's step (phi + dx^2/6 Laplacian phi),
+/// without its renormalisation to a distance (the mesh needs the zero level, and the normals are
+/// normalised gradients).
+void smoothBand(std::vector<VoxelBlock>& blocks, int halfWidth, float band, int passes);
+
 }  // namespace mpscave::render::detail

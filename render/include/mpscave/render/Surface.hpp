@@ -54,8 +54,8 @@ const char* toString(Rasteriser);
 
 /// Milliseconds per stage of one reconstruction.
 struct SurfaceTimes {
-  double rasterise = 0.0;  ///< particles -> leaf blocks -> grid (including the interior fill)
-  double filter = 0.0;     ///< level-set smoothing passes
+  double rasterise = 0.0;  ///< particles -> leaf blocks (the openvdb rasteriser: -> grid, band trimmed)
+  double filter = 0.0;     ///< band trimmed and smoothed (blocks: then the grid from them)
   double mesh = 0.0;       ///< volumeToMesh, triangulation, normals
   double total() const { return rasterise + filter + mesh; }
 };
