@@ -187,6 +187,8 @@ class MpsSimulation final : public Simulation {
   const Scene& scene() const override { return scene_; }
 
  private:
+  Snapshot snapshotHeader() const;                             ///< time, step, dimension and l0 only
+  std::vector<std::uint32_t> inIdOrder(bool fluidOnly) const;  ///< particle indices by id
   void generateParticles(const std::vector<SolidShape>& solids);
   /// Outflows remove the fluid inside them, inflows emit the layers that are due (before a step).
   void applyOpenBoundaries(StepReport& report);
@@ -1160,12 +1162,32 @@ StepReport MpsSimulation<Dim>::step(double limit) {
 }
 
 template <int Dim>
-Snapshot MpsSimulation<Dim>::snapshot() const {
+Snapshot MpsSimulation<Dim>::snapshotHeader() const {
   Snapshot s;
   s.dimension = Dim;
   s.time = time_;
   s.step = step_;
   s.l0 = l0_;
+  return s;
+}
+
+template <int Dim>
+std::vector<std::uint32_t> MpsSimulation<Dim>::inIdOrder(bool fluidOnly) const {
+  // Particle-id order (ids grow as inflows add particles; outflows leave gaps): placed by id, not
+  // sorted (a sort of the knee-deep room's 28,000 particles took 2 ms a snapshot, 30 snapshots a second).
+  std::vector<std::uint32_t> slot(nextId_, kNoSlot);
+  for (std::size_t i = 0; i < x_.size(); ++i)
+    if (!fluidOnly || type_[i] == ParticleType::Fluid) slot[id_[i]] = static_cast<std::uint32_t>(i);
+  std::vector<std::uint32_t> byId;
+  byId.reserve(x_.size());
+  for (std::uint32_t i : slot)
+    if (i != kNoSlot) byId.push_back(i);
+  return byId;
+}
+
+template <int Dim>
+Snapshot MpsSimulation<Dim>::snapshot() const {
+  Snapshot s = snapshotHeader();
   const std::size_t n = x_.size();
   s.positions.assign(n, Eigen::Vector3f::Zero());
   s.velocities.assign(n, Eigen::Vector3f::Zero());
@@ -1177,14 +1199,7 @@ Snapshot MpsSimulation<Dim>::snapshot() const {
   density.resize(n);
   surface.resize(n);
   const std::vector<double> pressure = pressureForOutput();
-  // Particle-id order (ids grow as inflows add particles; outflows leave gaps): placed by id, not
-  // sorted (a sort of the knee-deep room's 28,000 particles took 2 ms a snapshot, 30 snapshots a second).
-  std::vector<std::uint32_t> slot(nextId_, kNoSlot);
-  for (std::size_t i = 0; i < n; ++i) slot[id_[i]] = static_cast<std::uint32_t>(i);
-  std::vector<std::uint32_t> byId;
-  byId.reserve(n);
-  for (std::uint32_t i : slot)
-    if (i != kNoSlot) byId.push_back(i);
+  const std::vector<std::uint32_t> byId = inIdOrder(false);
   parallelFor(n, [&](std::size_t k) {
     const std::size_t i = byId[k];
     s.positions[k].head<Dim>() = x_[i].template cast<float>();
@@ -1199,18 +1214,8 @@ Snapshot MpsSimulation<Dim>::snapshot() const {
 
 template <int Dim>
 Snapshot MpsSimulation<Dim>::fluidSnapshot() const {
-  Snapshot s;
-  s.dimension = Dim;
-  s.time = time_;
-  s.step = step_;
-  s.l0 = l0_;
-  std::vector<std::uint32_t> slot(nextId_, kNoSlot);
-  for (std::size_t i = 0; i < x_.size(); ++i)
-    if (type_[i] == ParticleType::Fluid) slot[id_[i]] = static_cast<std::uint32_t>(i);
-  std::vector<std::uint32_t> byId;
-  byId.reserve(x_.size());
-  for (std::uint32_t i : slot)
-    if (i != kNoSlot) byId.push_back(i);
+  Snapshot s = snapshotHeader();
+  const std::vector<std::uint32_t> byId = inIdOrder(true);
   const std::size_t n = byId.size();
   s.positions.assign(n, Eigen::Vector3f::Zero());
   s.velocities.assign(n, Eigen::Vector3f::Zero());
