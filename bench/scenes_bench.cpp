@@ -56,11 +56,18 @@ struct Measured {
   std::array<double, sim::PhaseTimes::Count> phaseMs{};  ///< wall ms per step in each phase
 };
 
+/// The scene's simulation run to `from` (unmeasured).
+std::unique_ptr<sim::Simulation> simulatedTo(const sim::Scene& scene, const app::SceneGeometry& geometry,
+                                             double from) {
+  auto simulation = app::createSimulation(scene, geometry);
+  while (simulation->time() < from - 1e-12) simulation->step(from - simulation->time());
+  return simulation;
+}
+
 /// The window run with or without a surface per frame.
 Measured measure(const sim::Scene& scene, const app::SceneGeometry& geometry, Window& w, double fps,
                  bool surface) {
-  auto simulation = app::createSimulation(scene, geometry);
-  while (simulation->time() < w.from - 1e-12) simulation->step(w.from - simulation->time());
+  auto simulation = simulatedTo(scene, geometry, w.from);
   w.fluidFrom = simulation->particleCount(sim::ParticleType::Fluid);
   render::SurfaceReconstructor reconstructor(app::surfaceSettingsFor(scene.waterSurface));
   const sim::PhaseTimes before = simulation->phaseTimes();
@@ -115,8 +122,7 @@ Measured measure(const sim::Scene& scene, const app::SceneGeometry& geometry, Wi
 /// sharing the cores. The factor is the simulation's; `surfaces` of `frames` were meshed.
 Measured measureThreaded(const sim::Scene& scene, const app::SceneGeometry& geometry, const Window& w,
                          double fps) {
-  auto simulation = app::createSimulation(scene, geometry);
-  while (simulation->time() < w.from - 1e-12) simulation->step(w.from - simulation->time());
+  auto simulation = simulatedTo(scene, geometry, w.from);
   render::SurfaceReconstructor reconstructor(app::surfaceSettingsFor(scene.waterSurface));
   std::mutex mutex;
   std::condition_variable published;

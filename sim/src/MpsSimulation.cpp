@@ -1112,7 +1112,9 @@ void MpsSimulation<Dim>::relistAfterCollisions(double dt, bool skinShort, StepRe
     PhaseTimer timer(times_, PhaseTimes::Neighbours);
     const double moved = dt * std::sqrt(fastest2);
     if (viscous || movers_.size() > n / 16) {
-      // All lists, the skin widened to the furthest move, in the sort's bins (still in cell order).
+      // All lists, the skin widened to the furthest move, in the sort's bins (still in cell order): with
+      // viscosity (see above), or when so many moved that a repair, which also lists each mover's
+      // neighbours, would list most particles anyway.
       listRadius_ = reMax_ + 2.0 * moved + 0.01 * l0_;
       grid_->relist(xStar_, type_, listCentres(), listRadius_, nb_, maskOf(ParticleType::Wall), moved);
       if (viscous) listPositions_ = xStar_;
