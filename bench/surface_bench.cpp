@@ -1,7 +1,7 @@
 // Surface reconstruction speed and quality. Prints tables; asserts nothing.
 //
 //   mpscave_bench_surface [--particles 50000,200000,500000] [--threads 1,2] [--scenes tank,dambreak]
-//                         [--rasteriser blocks,openvdb] [--repeat 3] [--quality]
+//                         [--rasteriser blocks,openvdb] [--mesher blocks,openvdb] [--repeat 3] [--quality]
 //                         [--snapshot out/particles_00140.vtu,...]
 //
 // Speed: ms per reconstruction split into rasterise / filter / mesh, triangles, active voxels, particles
@@ -201,6 +201,7 @@ int main(int argc, char** argv) {
   std::vector<int> threadCounts{1, 2};
   std::vector<std::string> scenes{"tank", "dambreak"};
   std::vector<std::string> rasterisers{"blocks"};
+  std::vector<std::string> meshers{"blocks"};
   int repeat = 3;
   bool quality = false;
   std::vector<std::string> snapshots;
@@ -210,6 +211,11 @@ int main(int argc, char** argv) {
       ->delimiter(',')
       ->check(CLI::IsMember({"tank", "dambreak"}));
   app.add_option("--rasteriser", rasterisers, "blocks, openvdb (side by side)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"blocks", "openvdb"}));
+  app.add_option("--mesher", meshers,
+                 "blocks, openvdb (side by side; the openvdb rasteriser's grid is always "
+                 "meshed by openvdb)")
       ->delimiter(',')
       ->check(CLI::IsMember({"blocks", "openvdb"}));
   app.add_option("--repeat", repeat, "Timed repetitions per case (best is reported)");
@@ -230,9 +236,9 @@ int main(int argc, char** argv) {
       "smoothing pass(es), adaptivity %.2f; best of %d\n",
       render::toString(defaults.method), defaults.voxelSize, defaults.particleRadius, defaults.searchRadius,
       defaults.smoothingPasses, defaults.adaptivity, repeat);
-  std::printf("%-9s %-8s %9s %3s | %10s %9s %8s %9s | %9s %9s %12s %9s\n", "scene", "raster", "particles",
-              "thr", "rasterise", "filter", "mesh", "total ms", "triangles", "voxels", "part/s/core",
-              "peak MiB");
+  std::printf("%-9s %-8s %-8s %9s %3s | %10s %9s %8s %9s | %9s %9s %12s %9s\n", "scene", "raster", "mesher",
+              "particles", "thr", "rasterise", "filter", "mesh", "total ms", "triangles", "voxels",
+              "part/s/core", "peak MiB");
   struct Case {
     std::string name;
     sim::Snapshot snapshot;
@@ -244,17 +250,22 @@ int main(int argc, char** argv) {
       for (std::size_t n : sizes) cases.push_back({scene, scene == "tank" ? stillTank(n) : damBreak(n)});
   for (const auto& [scene, snap] : cases)
     for (const auto& raster : rasterisers)
-      for (int threads : threadCounts) {
-        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-        SurfaceSettings s = defaults;
-        s.rasteriser = raster == "openvdb" ? render::Rasteriser::OpenVdb : render::Rasteriser::Blocks;
-        render::SurfaceReconstructor rec(s);
-        const render::Surface r = timed(rec, snap, repeat);
-        std::printf("%-9s %-8s %9zu %3d | %10.1f %9.1f %8.1f %9.1f | %9zu %9zu %12.0f %9.0f\n", scene.c_str(),
-                    raster.c_str(), r.particles, threads, r.times.rasterise, r.times.filter, r.times.mesh,
-                    r.times.total(), r.mesh.triangleCount(), r.levelSet->activeVoxelCount(),
-                    r.particles / (r.times.total() / 1000.0) / threads, peakMemoryMiB());
-        std::fflush(stdout);
-      }
+      for (const auto& mesher : meshers)
+        for (int threads : threadCounts) {
+          if (raster == "openvdb" && mesher == "blocks" && meshers.size() > 1) continue;  // the same case
+          tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+          SurfaceSettings s = defaults;
+          s.rasteriser = raster == "openvdb" ? render::Rasteriser::OpenVdb : render::Rasteriser::Blocks;
+          s.mesher =
+              mesher == "openvdb" || raster == "openvdb" ? render::Mesher::OpenVdb : render::Mesher::Blocks;
+          render::SurfaceReconstructor rec(s);
+          const render::Surface r = timed(rec, snap, repeat);
+          std::printf("%-9s %-8s %-8s %9zu %3d | %10.1f %9.1f %8.1f %9.1f | %9zu %9zu %12.0f %9.0f\n",
+                      scene.c_str(), raster.c_str(), render::toString(s.mesher), r.particles, threads,
+                      r.times.rasterise, r.times.filter, r.times.mesh, r.times.total(),
+                      r.mesh.triangleCount(), r.levelSet->activeVoxelCount(),
+                      r.particles / (r.times.total() / 1000.0) / threads, peakMemoryMiB());
+          std::fflush(stdout);
+        }
   return 0;
 }

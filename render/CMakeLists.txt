@@ -11,6 +11,7 @@ find_package(X11 REQUIRED)  # XFree and DisplayString for the GLX context
 
 add_library(mpscave_render STATIC
   surface/BlockRasteriser.cpp
+  surface/BlockMesher.cpp
   surface/SurfaceReconstructor.cpp  # OpenVDB
   surface/OpenVdbReference.cpp      # OpenVDB
   src/TriangleMesh.cpp

@@ -264,21 +264,36 @@ bool rasterise(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch
 
 }  // namespace
 
+void BlockIndex::assign(const std::vector<Eigen::Vector3i>& coordinates) {
+  keys_.resize(coordinates.size());
+  for (std::size_t b = 0; b < coordinates.size(); ++b)
+    keys_[b] = {packKey(coordinates[b]), static_cast<std::uint32_t>(b)};
+  std::sort(keys_.begin(), keys_.end());
+}
+
+std::int32_t BlockIndex::find(const Eigen::Vector3i& c) const {
+  const std::uint64_t key = packKey(c);
+  const auto it = std::lower_bound(keys_.begin(), keys_.end(), std::make_pair(key, std::uint32_t{0}));
+  return it != keys_.end() && it->first == key ? static_cast<std::int32_t>(it->second) : -1;
+}
+
+std::vector<Eigen::Vector3i> blockCoordinates(const std::vector<VoxelBlock>& blocks) {
+  std::vector<Eigen::Vector3i> c(blocks.size());
+  for (std::size_t b = 0; b < blocks.size(); ++b) c[b] = blocks[b].origin / kBlockDim;
+  return c;
+}
+
 void smoothBand(std::vector<VoxelBlock>& blocks, int halfWidth, float band, int passes) {
   const std::size_t n = blocks.size();
   // The six face neighbours of every block (-1: none, all outside).
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> keys(n);
-  for (std::size_t b = 0; b < n; ++b)
-    keys[b] = {packKey(blocks[b].origin / kBlockDim), static_cast<std::uint32_t>(b)};
-  std::sort(keys.begin(), keys.end());
+  const std::vector<Eigen::Vector3i> coords = blockCoordinates(blocks);
+  const BlockIndex index(coords);
   std::vector<std::array<std::int32_t, 6>> around(n);
   for (std::size_t b = 0; b < n; ++b)
     for (int f = 0; f < 6; ++f) {
-      Eigen::Vector3i c = blocks[b].origin / kBlockDim;
+      Eigen::Vector3i c = coords[b];
       c[f / 2] += f % 2 ? 1 : -1;
-      const std::uint64_t key = packKey(c);
-      const auto it = std::lower_bound(keys.begin(), keys.end(), std::make_pair(key, std::uint32_t{0}));
-      around[b][f] = it != keys.end() && it->first == key ? static_cast<std::int32_t>(it->second) : -1;
+      around[b][f] = index.find(c);
     }
 
   // (1) Inside masks as 64 rows of 8 bits per block: row (x << 3) | y, bit z (blockOffset's order),
@@ -355,6 +370,25 @@ void smoothBand(std::vector<VoxelBlock>& blocks, int halfWidth, float band, int 
     });
     for (std::size_t b = 0; b < n; ++b) blocks[b].phi = smoothed[b];
   }
+}
+
+void cutSlab(std::vector<VoxelBlock>& blocks, float voxel, float band, float slabHalf) {
+  tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t b) {
+    auto& phi = blocks[b].phi;
+    for (int k = 0; k < kBlockDim; ++k) {
+      const float face = std::abs((blocks[b].origin.z() + k) * voxel) - slabHalf;
+      for (int row = 0; row < kBlockDim * kBlockDim; ++row) {
+        float& v = phi[row * kBlockDim + k];
+        v = std::min(band, std::max(v, face));
+      }
+    }
+  });
+  blocks.erase(std::remove_if(blocks.begin(), blocks.end(),
+                              [band](const VoxelBlock& block) {
+                                return std::all_of(block.phi.begin(), block.phi.end(),
+                                                   [band](float v) { return v >= band; });
+                              }),
+               blocks.end());
 }
 
 bool rasteriseBlocks(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch& scratch,

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "mpscave/render/Surface.hpp"
+#include "mpscave/render/TriangleMesh.hpp"
 
 namespace mpscave::render::detail {
 
@@ -30,6 +31,22 @@ struct VoxelBlock {
 inline int blockOffset(int x, int y, int z) {
   return (x << (2 * kBlockLog2)) | (y << kBlockLog2) | z;
 }
+
+/// Blocks found by their block coordinate (voxel origin / 8): a sorted table of packed coordinates.
+class BlockIndex {
+ public:
+  BlockIndex() = default;
+  explicit BlockIndex(const std::vector<Eigen::Vector3i>& coordinates) { assign(coordinates); }
+  void assign(const std::vector<Eigen::Vector3i>& coordinates);
+  /// Position in the coordinates given of the block at `c`, -1 if there is none.
+  std::int32_t find(const Eigen::Vector3i& c) const;
+
+ private:
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keys_;
+};
+
+/// The block coordinates of blocks (origin / 8), in their order.
+std::vector<Eigen::Vector3i> blockCoordinates(const std::vector<VoxelBlock>& blocks);
 
 struct RasterJob {
   const std::vector<Eigen::Vector3f>* points = nullptr;  ///< m; for planar jobs z is ignored
@@ -68,5 +85,39 @@ bool rasteriseBlocks(const RasterJob& job, std::vector<VoxelBlock>& out, RasterS
 /// without its renormalisation to a distance (the mesh needs the zero level, and the normals are
 /// normalised gradients).
 void smoothBand(std::vector<VoxelBlock>& blocks, int halfWidth, float band, int passes);
+
+/// 2D slabs: the faces |z| = slabHalf cut into the smoothed blocks (phi = max(phi, |z| - slabHalf)), so that
+/// the filter rounds the profile of the 2D water and not the slab's edges (the rasteriser extruded the
+/// water further than the cut). Blocks left entirely outside are dropped.
+void cutSlab(std::vector<VoxelBlock>& blocks, float voxel, float band, float slabHalf);
+
+/// Reusable memory of the mesher (kept between reconstructions).
+struct MeshScratch {
+  /// The cells whose lowest voxel is in one block.
+  struct CellBlock {
+    Eigen::Vector3i coordinate;         ///< block coordinate (origin / 8)
+    std::array<std::int32_t, 8> below;  ///< cell blocks at coordinate - d, d = bits x y z; -1 none
+    std::array<std::uint8_t, kBlockVoxels> config;    ///< inside bits of each cell's corners
+    std::array<std::uint32_t, kBlockVoxels> groups;   ///< patch of each crossed edge, 2 bits per edge
+    std::array<std::uint32_t, kBlockVoxels> first;    ///< first vertex of each cell, local
+    std::vector<Eigen::Vector3f> positions, normals;  ///< its cells' vertices
+    std::vector<std::uint32_t> indices;               ///< its edges' triangles
+    std::uint32_t vertexBase = 0, indexBase = 0;      ///< in the mesh
+  };
+  std::vector<CellBlock> cells;
+};
+
+/// The zero level of the blocks' field as a triangle mesh (no OpenVDB here), uniform like
+/// openvdb::tools::volumeToMesh at adaptivity 0 and with the same points: one vertex per patch of the
+/// surface in each voxel cell (the cube between eight voxel centres), at the mean of the patch's crossings
+/// of the cell's edges, and one quad per edge crossing joining the vertices of the four cells around the
+/// edge, split along its shorter diagonal; counter-clockwise seen from outside (phi >= 0). The patches of a
+/// cell are the cycles its crossed edges form through its faces; a face crossed four times is resolved by
+/// the bilinear interpolant's saddle (the asymptotic decider), the same way from both cells that share it,
+/// so the mesh is closed. Normals are the normalised gradient at each vertex: the trilinear interpolant of
+/// the central differences at the cell's eight voxels. A voxel of a block not in `blocks` is outside
+/// (+band). Parallel over blocks; the same mesh on every thread count. Returns false if cancelled.
+bool meshBlocks(const std::vector<VoxelBlock>& blocks, float voxel, float band, TriangleMesh& mesh,
+                MeshScratch& scratch, const std::atomic<bool>* cancel);
 
 }  // namespace mpscave::render::detail

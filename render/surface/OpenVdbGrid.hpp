@@ -6,6 +6,7 @@
 #include <openvdb/util/NullInterrupter.h>
 
 #include <atomic>
+#include <mutex>
 #include <vector>
 
 #include "BlockRasteriser.hpp"
@@ -13,8 +14,21 @@
 
 namespace mpscave::render {
 
+/// A grid given, or one assembled from blocks when first asked for (the live pipeline never asks: only
+/// exports and measurements read the level set).
 struct LevelSet::Impl {
-  openvdb::FloatGrid::Ptr grid;
+  explicit Impl(openvdb::FloatGrid::Ptr grid) : grid_(std::move(grid)) {}
+  Impl(std::vector<detail::VoxelBlock> blocks, double voxel, float band)
+      : blocks_(std::move(blocks)), voxel_(voxel), band_(band) {}
+  openvdb::FloatGrid::ConstPtr grid() const;  // SurfaceReconstructor.cpp
+  double voxelSize() const { return grid_ ? grid_->voxelSize()[0] : voxel_; }
+
+ private:
+  mutable std::once_flag once_;
+  mutable openvdb::FloatGrid::Ptr grid_;
+  mutable std::vector<detail::VoxelBlock> blocks_;  // given back once the grid is made
+  double voxel_ = 0.0;
+  float band_ = 0.0f;
 };
 
 namespace detail {

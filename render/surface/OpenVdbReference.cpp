@@ -85,7 +85,7 @@ std::shared_ptr<const LevelSet> meshLevelSet(const TriangleMesh& mesh, double vo
       static_cast<float>(interiorWidth / voxelSize));
   grid->setGridClass(openvdb::GRID_LEVEL_SET);
   grid->setName("solid");
-  return std::make_shared<const LevelSet>(std::make_unique<LevelSet::Impl>(LevelSet::Impl{grid}));
+  return std::make_shared<const LevelSet>(std::make_unique<LevelSet::Impl>(grid));
 }
 
 }  // namespace mpscave::render

@@ -1,7 +1,8 @@
-// Surface reconstruction: rasterise, keep the band near the surface and smooth it (BlockRasteriser.cpp on
-// its blocks, or OpenVDB's tools and openvdb::tools::LevelSetFilter on the grid), mesh
-// (openvdb::tools::volumeToMesh), normals from the level set's gradient. One of the two translation units
-// that include OpenVDB.
+// Surface reconstruction: rasterise, keep the band near the surface and smooth it, mesh. The project's path
+// stays on blocks (BlockRasteriser.cpp, BlockMesher.cpp) and assembles an OpenVDB grid only when the level
+// set is read; the reference path is OpenVDB's (its rasterisers, erosion, openvdb::tools::LevelSetFilter,
+// openvdb::tools::volumeToMesh, normals from the grid's gradient). One of the two translation units that
+// include OpenVDB.
 
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetFilter.h>
@@ -110,23 +111,6 @@ void keepBandOnly(openvdb::FloatGrid& grid, int halfWidth) {
   openvdb::tools::pruneLevelSet(grid.tree());
 }
 
-/// 2D slabs: the faces |z| = slabHalf cut after smoothing, so that the filter rounds the profile of the
-/// 2D water and not the slab's edges (the rasteriser extruded the water further than the cut).
-void cutSlab(openvdb::FloatGrid& grid, float slabHalf) {
-  const float band = grid.background();
-  const double h = grid.voxelSize()[0];
-  openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid.tree());
-  leaves.foreach ([&](openvdb::FloatTree::LeafNodeType& leaf, std::size_t) {
-    for (auto it = leaf.beginValueAll(); it; ++it) {
-      const float face = static_cast<float>(std::abs(it.getCoord().z() * h)) - slabHalf;
-      const float v = std::min(band, std::max(*it, face));
-      it.setValue(v);
-      it.setValueOn(std::abs(v) < band);
-    }
-  });
-  openvdb::tools::pruneLevelSet(grid.tree());
-}
-
 /// The level set's gradient (up to the voxel size) at index-space point u: the trilinear interpolant of the
 /// central differences at the 8 voxels around u, which is the difference of two trilinear samples one voxel
 /// either side of u along each axis, from the 32 voxels that involves instead of 6 x 8 lookups.
@@ -152,8 +136,8 @@ Eigen::Vector3d gradientAt(const openvdb::FloatGrid::ConstAccessor& accessor, co
   return g;
 }
 
-/// Outward counter-clockwise triangles (volumeToMesh winds clockwise seen from outside) and normals from
-/// the level set's gradient at each vertex.
+/// volumeToMesh's mesh: outward counter-clockwise triangles (volumeToMesh winds clockwise seen from outside)
+/// and normals from the level set's gradient at each vertex.
 TriangleMesh toTriangleMesh(const openvdb::FloatGrid& grid, double adaptivity) {
   std::vector<openvdb::Vec3s> points;
   std::vector<openvdb::Vec3I> triangles;
@@ -193,6 +177,9 @@ const char* toString(SurfaceMethod m) {
 const char* toString(Rasteriser r) {
   return r == Rasteriser::Blocks ? "blocks" : "openvdb";
 }
+const char* toString(Mesher m) {
+  return m == Mesher::Blocks ? "blocks" : "openvdb";
+}
 
 SurfaceSettings SurfaceSettings::forMethod(SurfaceMethod method) {
   SurfaceSettings s;
@@ -222,20 +209,31 @@ void SurfaceSettings::validate(double l0) const {
 // ---------------------------------------------------------------------------------------------------------
 // LevelSet
 
+openvdb::FloatGrid::ConstPtr LevelSet::Impl::grid() const {
+  std::call_once(once_, [this] {
+    if (grid_) return;
+    grid_ = gridFromBlocks(blocks_, voxel_, band_);
+    openvdb::tools::pruneLevelSet(grid_->tree());
+    std::vector<detail::VoxelBlock>().swap(blocks_);
+  });
+  return grid_;
+}
+
 LevelSet::LevelSet(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 LevelSet::~LevelSet() = default;
 
 double LevelSet::voxelSize() const {
-  return impl_->grid->voxelSize()[0];
+  return impl_->voxelSize();
 }
 std::size_t LevelSet::activeVoxelCount() const {
-  return impl_->grid->activeVoxelCount();
+  return impl_->grid()->activeVoxelCount();
 }
 
 double LevelSet::valueAt(const Eigen::Vector3d& point) const {
-  const openvdb::FloatGrid::ConstAccessor accessor = impl_->grid->getConstAccessor();  // outlives the sampler
+  const openvdb::FloatGrid& grid = *impl_->grid();
+  const openvdb::FloatGrid::ConstAccessor accessor = grid.getConstAccessor();  // outlives the sampler
   openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sample(
-      accessor, impl_->grid->transform());
+      accessor, grid.transform());
   return sample.wsSample(openvdb::Vec3d(point.x(), point.y(), point.z()));
 }
 
@@ -243,7 +241,7 @@ void LevelSet::writeVdb(const std::string& path) const {
   const std::string tmp = path + ".tmp";
   try {
     openvdb::io::File file(tmp);
-    file.write(openvdb::GridCPtrVec{impl_->grid});
+    file.write(openvdb::GridCPtrVec{impl_->grid()});
     file.close();
   } catch (const openvdb::Exception& e) {
     throw std::runtime_error("cannot write " + path + ": " + e.what());
@@ -262,7 +260,7 @@ std::shared_ptr<const LevelSet> LevelSet::readVdb(const std::string& path) {
     file.close();
     for (const auto& base : *grids)
       if (auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base))
-        return std::make_shared<const LevelSet>(std::make_unique<Impl>(Impl{grid}));
+        return std::make_shared<const LevelSet>(std::make_unique<Impl>(grid));
   } catch (const openvdb::Exception& e) {
     throw std::runtime_error(path + ": cannot read as OpenVDB: " + e.what());
   }
@@ -276,6 +274,7 @@ struct SurfaceReconstructor::Buffers {
   std::vector<Eigen::Vector3f> points;
   std::vector<detail::VoxelBlock> blocks;
   detail::RasterScratch scratch;
+  detail::MeshScratch meshScratch;
 };
 
 SurfaceReconstructor::SurfaceReconstructor(SurfaceSettings settings)
@@ -329,29 +328,49 @@ std::optional<Surface> SurfaceReconstructor::reconstruct(const sim::Snapshot& sn
   out.step = snap.step;
 
   auto t0 = Clock::now();
+  auto lap = [&t0] {
+    const double ms = msSince(t0);
+    t0 = Clock::now();
+    return ms;
+  };
+  auto& blocks = buffers_->blocks;
+  if (st.rasteriser == Rasteriser::Blocks) {
+    if (!detail::rasteriseBlocks(job, blocks, buffers_->scratch, cancel)) return std::nullopt;
+    out.times.rasterise = lap();
+    // The band and its smoothing on the blocks: the same surface as keepBandOnly and LevelSetFilter on
+    // the grid give (its quality figures within 0.1 % volume and 0.001 l0), 5x faster (flood_room
+    // knee-deep: 0.5 ms instead of 2.9 on two threads).
+    detail::smoothBand(blocks, st.halfWidth, job.band, st.smoothingPasses);
+    if (planar && filtered) detail::cutSlab(blocks, job.voxel, job.band, slabHalf);
+    if (cancelled()) return std::nullopt;
+    if (st.mesher == Mesher::Blocks && st.adaptivity == 0.0) {
+      out.times.filter = lap();
+      if (!detail::meshBlocks(blocks, job.voxel, job.band, out.mesh, buffers_->meshScratch, cancel))
+        return std::nullopt;
+      out.times.mesh = lap();
+      // The grid only if someone reads it; the next snapshot rasterises into fresh blocks.
+      const std::size_t kept = blocks.size();
+      out.levelSet = std::make_shared<const LevelSet>(
+          std::make_unique<LevelSet::Impl>(std::move(blocks), job.voxel, job.band));
+      blocks = {};
+      blocks.reserve(kept);
+      return out;
+    }
+  }
   openvdb::FloatGrid::Ptr grid;
   detail::CancelInterrupter interrupter(cancel);
-  if (pts.empty()) {
-    grid = emptyGrid(job.voxel, job.band);
-    out.times.rasterise = msSince(t0);
-    t0 = Clock::now();
-  } else if (st.rasteriser == Rasteriser::Blocks) {
-    if (!detail::rasteriseBlocks(job, buffers_->blocks, buffers_->scratch, cancel)) return std::nullopt;
-    out.times.rasterise = msSince(t0);
-    t0 = Clock::now();
-    // The band and its smoothing on the blocks, then the grid: the same surface as keepBandOnly and
-    // LevelSetFilter on the grid give (its quality figures within 0.1 % volume and 0.001 l0), 5x faster
-    // (flood_room knee-deep: 0.5 ms instead of 2.9 on two threads).
-    detail::smoothBand(buffers_->blocks, st.halfWidth, job.band, st.smoothingPasses);
-    grid = gridFromBlocks(buffers_->blocks, job.voxel, job.band);
+  if (st.rasteriser == Rasteriser::Blocks) {
+    grid = gridFromBlocks(blocks, job.voxel, job.band);
     openvdb::tools::pruneLevelSet(grid->tree());
+  } else if (pts.empty()) {
+    grid = emptyGrid(job.voxel, job.band);
+    out.times.rasterise = lap();
   } else {
     grid = detail::rasteriseWithOpenVdb(job, st.halfWidth, interrupter);
     if (!grid) return std::nullopt;
     grid->setName("surface");
     keepBandOnly(*grid, st.halfWidth);
-    out.times.rasterise = msSince(t0);
-    t0 = Clock::now();
+    out.times.rasterise = lap();
     if (cancelled()) return std::nullopt;
     // OpenVDB's own smoothing for OpenVDB's own rasteriser (the reference path).
     openvdb::tools::LevelSetFilter<openvdb::FloatGrid, openvdb::FloatGrid, detail::CancelInterrupter> filter(
@@ -365,14 +384,11 @@ std::optional<Surface> SurfaceReconstructor::reconstruct(const sim::Snapshot& sn
     }
   }
   if (cancelled()) return std::nullopt;
-  if (planar && filtered && !pts.empty()) cutSlab(*grid, slabHalf);
-  out.times.filter = msSince(t0);
-
-  t0 = Clock::now();
+  out.times.filter = lap();
   out.mesh = toTriangleMesh(*grid, st.adaptivity);
-  out.times.mesh = msSince(t0);
+  out.times.mesh = lap();
   if (cancelled()) return std::nullopt;
-  out.levelSet = std::make_shared<const LevelSet>(std::make_unique<LevelSet::Impl>(LevelSet::Impl{grid}));
+  out.levelSet = std::make_shared<const LevelSet>(std::make_unique<LevelSet::Impl>(grid));
   return out;
 }
 

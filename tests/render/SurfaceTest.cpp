@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <thread>
 
 #include "SurfaceTestSupport.hpp"
@@ -294,6 +295,99 @@ TEST(Surface, BlockSpheresMatchOpenVdb) {
     }
   }
   EXPECT_GT(compared, 1000u);
+}
+
+/// True when a face of voxel cell c (the cube from voxel c to c + (1, 1, 1)) has its four corners'
+/// signs alternating: a face crossed four times, which meshers may resolve differently.
+bool hasAmbiguousFace(const LevelSet& levelSet, const std::array<int, 3>& c) {
+  const double h = levelSet.voxelSize();
+  auto inside = [&](int dx, int dy, int dz) {
+    return levelSet.valueAt(h * Eigen::Vector3d(c[0] + dx, c[1] + dy, c[2] + dz)) < 0.0;
+  };
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      bool s[4];
+      for (int i = 0; i < 4; ++i) {
+        int d[3];
+        d[axis] = side;
+        d[(axis + 1) % 3] = i == 1 || i == 2;
+        d[(axis + 2) % 3] = i >= 2;
+        s[i] = inside(d[0], d[1], d[2]);
+      }
+      if (s[0] == s[2] && s[1] == s[3] && s[0] != s[1]) return true;
+    }
+  return false;
+}
+
+// The project's mesher puts volumeToMesh's points (adaptivity 0) without its grid, on water with a body,
+// a one-particle sheet and loose drops: as many triangles, a closed mesh, and the same vertices with the
+// same normals, except in cells with a face crossed four times. There the mesher follows the bilinear
+// interpolant's saddle (the asymptotic decider) and volumeToMesh its tables of sign patterns, so a cell
+// may be one patch for one and two for the other.
+TEST(Surface, BlockMesherGivesVolumeToMeshsMesh) {
+  const double l0 = 0.01;
+  sim::Snapshot snap = latticeBall(l0, 7 * l0, Eigen::Vector3d(0.02, -0.01, 0.03), 0.3);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
+  for (int i = 0; i < 14; ++i)  // a sheet one particle thick, slightly wavy
+    for (int j = 0; j < 14; ++j)
+      addParticle(snap,
+                  l0 * Eigen::Vector3f(10 + i + u(rng), j - 7 + u(rng), 0.3f * std::sin(0.7f * i) + u(rng)));
+  for (int d = 0; d < 12; ++d)  // drops, some in pairs
+    addParticle(snap,
+                l0 * Eigen::Vector3f(-12 + 1.7f * d + u(rng), 10 + (d % 3) * 1.4f + u(rng), 2 + u(rng)));
+  for (SurfaceSettings s : {with(SurfaceMethod::Smooth), with(SurfaceMethod::Spheres)}) {
+    const auto ours = SurfaceReconstructor(s).reconstruct(snap);
+    s.mesher = Mesher::OpenVdb;
+    const auto theirs = SurfaceReconstructor(s).reconstruct(snap);
+    ASSERT_TRUE(ours && theirs);
+    const TriangleMesh &a = ours->mesh, &b = theirs->mesh;
+    const double h = ours->levelSet->voxelSize();
+    EXPECT_TRUE(topologyDefects(a).closedAndConsistent()) << toString(s.method);
+    EXPECT_EQ(a.triangleCount(), b.triangleCount()) << toString(s.method);
+    // Their vertices by voxel cell; each of ours finds its twin within 1e-4 voxel.
+    std::map<std::array<int, 3>, std::vector<std::size_t>> cells;
+    auto cellOf = [h](const Eigen::Vector3f& p) {
+      return std::array<int, 3>{static_cast<int>(std::floor(p.x() / h)),
+                                static_cast<int>(std::floor(p.y() / h)),
+                                static_cast<int>(std::floor(p.z() / h))};
+    };
+    for (std::size_t v = 0; v < b.vertexCount(); ++v) cells[cellOf(b.positions[v])].push_back(v);
+    std::size_t matched = 0, ambiguous = 0, unexplained = 0;
+    double worstNormal = 1.0;
+    for (std::size_t v = 0; v < a.vertexCount(); ++v) {
+      const auto c = cellOf(a.positions[v]);
+      double best = 1e9;
+      std::size_t twin = 0;
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -1; dz <= 1; ++dz) {
+            const auto it = cells.find({c[0] + dx, c[1] + dy, c[2] + dz});
+            if (it == cells.end()) continue;
+            for (std::size_t w : it->second) {
+              const double d = (a.positions[v] - b.positions[w]).norm();
+              if (d < best) best = d, twin = w;
+            }
+          }
+      if (best <= 1e-4 * h) {
+        ++matched;
+        worstNormal = std::min(worstNormal, static_cast<double>(a.normals[v].dot(b.normals[twin])));
+      } else if (hasAmbiguousFace(*ours->levelSet, c)) {
+        ++ambiguous;
+      } else {
+        ++unexplained;
+      }
+    }
+    EXPECT_EQ(unexplained, 0u) << toString(s.method);
+    EXPECT_LT(ambiguous, a.vertexCount() / 100) << toString(s.method);
+    EXPECT_LE(std::max(a.vertexCount(), b.vertexCount()) - matched, ambiguous) << toString(s.method);
+    EXPECT_GT(worstNormal, 0.9999) << toString(s.method);
+    // The quads are split along their shorter diagonal (volumeToMesh: always the same one), which moves
+    // the enclosed volume of these small, curved pieces of water by about 0.1 %.
+    EXPECT_NEAR(enclosedVolume(a) / enclosedVolume(b), 1.0, 2e-3) << toString(s.method);
+    std::printf("[ %s ] %zu vertices (volumeToMesh %zu), %zu in cells with a face crossed four times\n",
+                toString(s.method), a.vertexCount(), b.vertexCount(), ambiguous);
+  }
 }
 
 TEST(Surface, LevelSetIsWrittenAsVdb) {

@@ -24,11 +24,18 @@ enum class SurfaceMethod {
 /// openvdb::points::rasterizeSmoothSpheres (smooth), kept as the reference the tests compare against.
 enum class Rasteriser { Blocks, OpenVdb };
 
+/// Who meshes the blocks rasteriser's level set. Blocks is the project's own (uniform: the points and
+/// triangles of volumeToMesh at adaptivity 0, several times faster, see README); OpenVdb runs
+/// openvdb::tools::volumeToMesh on the grid, which also meshes at adaptivity > 0 (and always meshes the
+/// openvdb rasteriser's grid).
+enum class Mesher { Blocks, OpenVdb };
+
 enum class LengthUnit { L0, Metre };
 
 struct SurfaceSettings {
   SurfaceMethod method = SurfaceMethod::Smooth;
   Rasteriser rasteriser = Rasteriser::Blocks;
+  Mesher mesher = Mesher::Blocks;          ///< with adaptivity > 0, volumeToMesh meshes whatever this says
   LengthUnit lengthUnit = LengthUnit::L0;  ///< unit of voxelSize, particleRadius and searchRadius
   double voxelSize = 1.0;
   double particleRadius = 0.6;
@@ -51,16 +58,17 @@ struct SurfaceSettings {
 
 const char* toString(SurfaceMethod);
 const char* toString(Rasteriser);
+const char* toString(Mesher);
 
 /// Milliseconds per stage of one reconstruction.
 struct SurfaceTimes {
   double rasterise = 0.0;  ///< particles -> leaf blocks (the openvdb rasteriser: -> grid, band trimmed)
-  double filter = 0.0;     ///< band trimmed and smoothed (blocks: then the grid from them)
-  double mesh = 0.0;       ///< volumeToMesh, triangulation, normals
+  double filter = 0.0;     ///< band trimmed and smoothed (volumeToMesh: then the grid from the blocks)
+  double mesh = 0.0;       ///< triangles and normals
   double total() const { return rasterise + filter + mesh; }
 };
 
-/// The narrow-band level set (an openvdb::FloatGrid inside), kept for export.
+/// The narrow-band level set (an openvdb::FloatGrid inside, assembled when first read), kept for export.
 class LevelSet {
  public:
   struct Impl;
