@@ -96,6 +96,7 @@ render::RenderSettings settingsFor(const Content& c, const RenderOptions& o) {
   render::RenderSettings s;
   s.up = c.up();
   s.samples = o.samples;
+  s.shadows = !o.noShadows;
   s.groundOrigin = c.centre();
   s.groundOrigin[c.planar ? 1 : 2] = c.floor();
   s.checkerSize = std::pow(10.0f, std::round(std::log10(c.radius() / 4.0f)));

@@ -29,6 +29,7 @@ struct RenderOptions {
   double fov = 50.0;                ///< degrees, vertical
   std::string size = "1280x1024";
   int samples = 4;
+  bool noShadows = false;  ///< no shadow map (render::RenderSettings::shadows)
   bool quiet = false;
 
   // Through a display (--display): --out is a folder.

@@ -24,6 +24,10 @@ namespace {
 
 /// The options of rendering through a display, shared by `render` and `play`.
 void addDisplayOptions(CLI::App* c, mpscave::app::RenderOptions& o) {
+  c->add_flag(
+      "--no-shadows", o.noShadows,
+      "No shadow map (on a software renderer most of a small view's time, taken from the simulation's "
+      "cores in a live run)");
   c->add_option("--display", o.display,
                   "Display file (assets/displays/*.json or a ParaView .pvx): per-wall, per-eye images and the "
                   "unfolded CAVE");
