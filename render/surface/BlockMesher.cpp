@@ -198,20 +198,20 @@ bool meshBlocks(const std::vector<VoxelBlock>& blocks, float voxel, float band, 
     for (std::size_t cb = r.begin(); cb < r.end(); ++cb) {
       if (cancelled()) return;
       auto& cell = cells[cb];
-      cell.coordinate = cellCoords[cb];
+      const Eigen::Vector3i& coordinate = cellCoords[cb];
       cell.positions.clear();
       cell.normals.clear();
       cell.config.fill(0);
       bool deep = true;  // the eight blocks its cells touch all entirely inside: no surface
       for (unsigned d = 0; d < 8; ++d) {
         const Eigen::Vector3i off(d & 1, (d >> 1) & 1, (d >> 2) & 1);
-        cell.below[d] = d == 0 ? static_cast<std::int32_t>(cb) : cellIndex.find(cell.coordinate - off);
-        const std::int32_t b = index.find(cell.coordinate + off);
+        cell.below[d] = d == 0 ? static_cast<std::int32_t>(cb) : cellIndex.find(coordinate - off);
+        const std::int32_t b = index.find(coordinate + off);
         deep = deep && b >= 0 && allInside[b];
       }
       if (deep) continue;
-      fill(p, cell.coordinate, blocks, index, band);
-      const Eigen::Vector3f origin = (cell.coordinate * kBlockDim).cast<float>();
+      fill(p, coordinate, blocks, index, band);
+      const Eigen::Vector3f origin = (coordinate * kBlockDim).cast<float>();
       // Inside bits of the corners 0..8 along z of every row (x, y): the cells with both signs among
       // their corners found from four rows at once.
       std::uint16_t rows[kBlockDim + 1][kBlockDim + 1];

@@ -264,8 +264,7 @@ bool rasterise(const RasterJob& job, std::vector<VoxelBlock>& out, RasterScratch
 
 }  // namespace
 
-void BlockIndex::assign(const std::vector<Eigen::Vector3i>& coordinates) {
-  keys_.resize(coordinates.size());
+BlockIndex::BlockIndex(const std::vector<Eigen::Vector3i>& coordinates) : keys_(coordinates.size()) {
   for (std::size_t b = 0; b < coordinates.size(); ++b)
     keys_[b] = {packKey(coordinates[b]), static_cast<std::uint32_t>(b)};
   std::sort(keys_.begin(), keys_.end());

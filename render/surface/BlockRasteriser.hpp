@@ -35,9 +35,7 @@ inline int blockOffset(int x, int y, int z) {
 /// Blocks found by their block coordinate (voxel origin / 8): a sorted table of packed coordinates.
 class BlockIndex {
  public:
-  BlockIndex() = default;
-  explicit BlockIndex(const std::vector<Eigen::Vector3i>& coordinates) { assign(coordinates); }
-  void assign(const std::vector<Eigen::Vector3i>& coordinates);
+  explicit BlockIndex(const std::vector<Eigen::Vector3i>& coordinates);
   /// Position in the coordinates given of the block at `c`, -1 if there is none.
   std::int32_t find(const Eigen::Vector3i& c) const;
 
@@ -95,8 +93,7 @@ void cutSlab(std::vector<VoxelBlock>& blocks, float voxel, float band, float sla
 struct MeshScratch {
   /// The cells whose lowest voxel is in one block.
   struct CellBlock {
-    Eigen::Vector3i coordinate;         ///< block coordinate (origin / 8)
-    std::array<std::int32_t, 8> below;  ///< cell blocks at coordinate - d, d = bits x y z; -1 none
+    std::array<std::int32_t, 8> below;  ///< cell blocks at its coordinate - d, d = bits x y z; -1 none
     std::array<std::uint8_t, kBlockVoxels> config;    ///< inside bits of each cell's corners
     std::array<std::uint32_t, kBlockVoxels> groups;   ///< patch of each crossed edge, 2 bits per edge
     std::array<std::uint32_t, kBlockVoxels> first;    ///< first vertex of each cell, local

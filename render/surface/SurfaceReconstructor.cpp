@@ -60,7 +60,8 @@ openvdb::FloatGrid::Ptr emptyGrid(double voxel, float band) {
   return grid;
 }
 
-/// Assembles the grid from blocks: leaves built in parallel, linked into the tree in one pass.
+/// Assembles the grid from blocks: leaves built in parallel, linked into the tree in one pass, the blocks
+/// entirely inside or outside pruned to tiles.
 openvdb::FloatGrid::Ptr gridFromBlocks(const std::vector<detail::VoxelBlock>& blocks, double voxel,
                                        float band) {
   using Leaf = openvdb::FloatTree::LeafNodeType;
@@ -82,6 +83,7 @@ openvdb::FloatGrid::Ptr gridFromBlocks(const std::vector<detail::VoxelBlock>& bl
       });
   auto& tree = grid->tree();
   for (Leaf* leaf : leaves) tree.addLeaf(leaf);
+  openvdb::tools::pruneLevelSet(tree);
   return grid;
 }
 
@@ -213,7 +215,6 @@ openvdb::FloatGrid::ConstPtr LevelSet::Impl::grid() const {
   std::call_once(once_, [this] {
     if (grid_) return;
     grid_ = gridFromBlocks(blocks_, voxel_, band_);
-    openvdb::tools::pruneLevelSet(grid_->tree());
     std::vector<detail::VoxelBlock>().swap(blocks_);
   });
   return grid_;
@@ -361,7 +362,6 @@ std::optional<Surface> SurfaceReconstructor::reconstruct(const sim::Snapshot& sn
   detail::CancelInterrupter interrupter(cancel);
   if (st.rasteriser == Rasteriser::Blocks) {
     grid = gridFromBlocks(blocks, job.voxel, job.band);
-    openvdb::tools::pruneLevelSet(grid->tree());
   } else if (pts.empty()) {
     grid = emptyGrid(job.voxel, job.band);
     out.times.rasterise = lap();
