@@ -1,6 +1,7 @@
 // Simulation speed: ms per step, particle-steps per second and the time per phase, for the 2D and 3D
 // dam breaks at several resolutions, with 1 and 2 threads. Prints a table; asserts nothing.
-//   mpscave_bench_sim [--threads 1,2] [--steps 100] [--only 2d|3d] [--tolerance 1e-6] [--solver iccg,cholmod]
+//   mpscave_bench_sim [--threads 1,2] [--steps 100] [--only 2d|3d] [--fluid 4800,22000] [--tolerance 1e-6]
+//   [--solver iccg,cholmod]
 
 #include <sys/resource.h>
 #include <tbb/global_control.h>
@@ -54,6 +55,10 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threadCounts, "Thread counts to run")->delimiter(',');
   app.add_option("--steps", steps, "Measured steps per case (3D uses a quarter)");
   app.add_option("--only", only, "2d or 3d");
+  std::vector<double> fluidTargets;
+  app.add_option("--fluid", fluidTargets,
+                 "Fluid particle counts to run instead of the standard sizes (about; e.g. 4800 or 22000)")
+      ->delimiter(',');
   app.add_option("--tolerance", tolerance, "Relative tolerance of the pressure solve");
   app.add_option("--warmup", warmup, "Simulated seconds before measuring (the collapse under way)");
   app.add_option("--solver", solvers, "Pressure solvers to compare side by side: deflated-cg, iccg, cholmod")
@@ -66,10 +71,14 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   std::vector<Case> cases;
+  const std::vector<double> sizes2d =
+      fluidTargets.empty() ? std::vector<double>{600, 1600, 4800, 16000} : fluidTargets;
+  const std::vector<double> sizes3d =
+      fluidTargets.empty() ? std::vector<double>{10000, 22000, 50000} : fluidTargets;
   if (only != "3d")
-    for (double n : {600.0, 1600.0, 4800.0, 16000.0}) cases.push_back({"dam_break_2d.json", 2, n});
+    for (double n : sizes2d) cases.push_back({"dam_break_2d.json", 2, n});
   if (only != "2d")
-    for (double n : {10000.0, 22000.0, 50000.0}) cases.push_back({"dam_break_3d.json", 3, n});
+    for (double n : sizes3d) cases.push_back({"dam_break_3d.json", 3, n});
 
   std::printf("%-4s %-11s %-8s %7s %7s %3s %9s %11s %6s |", "dim", "solver", "walls", "fluid", "total", "thr",
               "ms/step", "Mpart-st/s", "iters");
