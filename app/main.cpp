@@ -22,6 +22,23 @@
 
 namespace {
 
+/// A number bounded below, with a message that says the bound (CLI11's NonNegativeNumber and
+/// PositiveNumber print the largest double as the range's upper end).
+CLI::Validator lowerBound(double bound, bool inclusive) {
+  const std::string expected =
+      std::string(inclusive ? "at least " : "greater than ") + CLI::detail::to_string(bound);
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        double value = 0.0;
+        if (!CLI::detail::lexical_cast(text, value)) return "expected a number " + expected + ", got " + text;
+        if (inclusive ? value >= bound : value > bound) return {};
+        return "must be " + expected + ", got " + text;
+      },
+      inclusive ? "NUMBER>=" + CLI::detail::to_string(bound) : "NUMBER>" + CLI::detail::to_string(bound));
+}
+const CLI::Validator kNonNegative = lowerBound(0.0, true);
+const CLI::Validator kPositive = lowerBound(0.0, false);
+
 /// The options of rendering through a display, shared by `render` and `play`.
 void addDisplayOptions(CLI::App* c, mpscave::app::RenderOptions& o) {
   c->add_flag(
@@ -63,9 +80,8 @@ int main(int argc, char** argv) {
   sim->add_option("scene", simulate.scene, "Scene file (JSON)")->required();
   sim->add_option("--out", simulate.out, "Output folder")->required();
   sim->add_option("--until", simulate.until, "Stop at this simulated time (s) instead of the scene's end")
-      ->check(CLI::NonNegativeNumber);
-  sim->add_option("--threads", simulate.threads, "Worker threads (default: all cores)")
-      ->check(CLI::PositiveNumber);
+      ->check(kNonNegative);
+  sim->add_option("--threads", simulate.threads, "Worker threads (default: all cores)")->check(kPositive);
   sim->add_flag("--quiet", simulate.quiet, "No progress display");
   sim->add_flag("--surface", simulate.surface,
                 "Also write the water surface of every output as surface_NNNNN.ply (scene's /water_surface)");
@@ -78,13 +94,12 @@ int main(int argc, char** argv) {
   surf->add_option("--scene", surface.scene, "Take the settings from this scene's /water_surface section");
   surf->add_option("--method", surface.method, "smooth (default) or spheres")
       ->check(CLI::IsMember({"smooth", "spheres"}));
-  surf->add_option("--voxel-size", surface.voxelSize, "Voxel edge, l0")->check(CLI::PositiveNumber);
-  surf->add_option("--radius", surface.particleRadius, "Particle radius, l0")->check(CLI::PositiveNumber);
-  surf->add_option("--search-radius", surface.searchRadius, "Smooth: kernel reach, l0")
-      ->check(CLI::PositiveNumber);
+  surf->add_option("--voxel-size", surface.voxelSize, "Voxel edge, l0")->check(kPositive);
+  surf->add_option("--radius", surface.particleRadius, "Particle radius, l0")->check(kPositive);
+  surf->add_option("--search-radius", surface.searchRadius, "Smooth: kernel reach, l0")->check(kPositive);
   surf->add_option("--passes", surface.smoothingPasses, "Smoothing passes")->check(CLI::Range(0, 50));
   surf->add_option("--adaptivity", surface.adaptivity, "Mesh adaptivity 0..1")->check(CLI::Range(0.0, 1.0));
-  surf->add_option("--thickness", surface.slabThickness, "2D: slab thickness, m")->check(CLI::PositiveNumber);
+  surf->add_option("--thickness", surface.slabThickness, "2D: slab thickness, m")->check(kPositive);
   surf->add_flag("--quiet", surface.quiet, "No summary line");
 
   mpscave::app::RenderOptions render;
@@ -101,7 +116,7 @@ int main(int argc, char** argv) {
   ren->add_option("--static-up", render.staticUp, "Up axis of the static mesh files: y (default) or z")
       ->check(CLI::IsMember({"y", "z"}));
   ren->add_option("--static-scale", render.staticScale, "Static mesh units in metres (0.001 for mm)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   ren->add_option("--out", render.out, "Image file (.png); with --display, a folder (optional with --window)");
   ren->add_option("--up", render.up,
                   "World up axis: y (2D slabs) or z; default from the snapshot, z for meshes")
@@ -135,7 +150,7 @@ int main(int argc, char** argv) {
   rn->add_option("scene", runOptions.scene, "Scene file (JSON)")->required();
   rn->add_flag("--offscreen", runOptions.offscreen, "No windows: lock-step frames to --out (the same images every run)");
   rn->add_option("--out", runOptions.render.out, "Folder for the images and summary.json");
-  rn->add_option("--threads", runOptions.threads, "Worker threads")->check(CLI::PositiveNumber);
+  rn->add_option("--threads", runOptions.threads, "Worker threads")->check(kPositive);
   rn->add_option("--samples", runOptions.render.samples, "MSAA samples")->check(CLI::Range(1, 16));
   rn->add_flag("--quiet", runOptions.render.quiet, "No summary lines");
   addDisplayOptions(rn, runOptions.render);
@@ -144,9 +159,9 @@ int main(int argc, char** argv) {
   CLI::App* bk = app.add_subcommand("bake", "Run a scene and store its frames in a particle cache (for play)");
   bk->add_option("scene", bake.scene, "Scene file (JSON)")->required();
   bk->add_option("--out", bake.out, "Cache file to write")->required();
-  bk->add_option("--until", bake.until, "Stop at this simulated time (s)")->check(CLI::NonNegativeNumber);
+  bk->add_option("--until", bake.until, "Stop at this simulated time (s)")->check(kNonNegative);
   bk->add_flag("--meshes", bake.meshes, "Store the water surface of every frame too (play needs no reconstruction)");
-  bk->add_option("--threads", bake.threads, "Worker threads")->check(CLI::PositiveNumber);
+  bk->add_option("--threads", bake.threads, "Worker threads")->check(kPositive);
   bk->add_flag("--quiet", bake.quiet, "No progress display");
 
   mpscave::app::PlayOptions play;

@@ -95,6 +95,10 @@ TEST_F(SimulateCommand, MissingFileAndBadArguments) {
   EXPECT_EQ(r.code, 2);
   r = run("simulate " + writeScene(kTiny) + " --out " + (dir_ / "out").string() + " --threads 0");
   EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--threads: must be greater than 0, got 0"), std::string::npos) << r.output;
+  r = run("simulate " + writeScene(kTiny) + " --out " + (dir_ / "out").string() + " --until -1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--until: must be at least 0, got -1"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "out"));
 }
 
@@ -435,6 +439,8 @@ TEST_F(SimulateCommand, RunCommandLineErrorsExitWith2) {
              "cannot open the display file"},
         Case{"run " + scene + " --display " + cave + " --frames -3" + out, "--frames: Value -3 not in range"},
         Case{"run " + scene + " --display " + cave + " --frames abc" + out, "--frames: Value abc"},
+        Case{"run " + scene + " --display " + cave + " --threads 0" + out,
+             "--threads: must be greater than 0, got 0"},
         Case{"run " + scene + " --display " + cave + " --offscreen", "--offscreen needs --out"}}) {
     const Result r = run(c.arguments);
     EXPECT_EQ(r.code, 2) << c.arguments << "\n" << r.output;
