@@ -97,6 +97,7 @@ render::RenderSettings settingsFor(const Content& c, const RenderOptions& o) {
   s.up = c.up();
   s.samples = o.samples;
   s.shadows = !o.noShadows;
+  s.shadowMapSize = o.shadowSize > 0 ? o.shadowSize : render::shadowMapSizeFor(o.pixelScale);
   s.groundOrigin = c.centre();
   s.groundOrigin[c.planar ? 1 : 2] = c.floor();
   s.checkerSize = std::pow(10.0f, std::round(std::log10(c.radius() / 4.0f)));

@@ -30,6 +30,7 @@ struct RenderOptions {
   std::string size = "1280x1024";
   int samples = 4;
   bool noShadows = false;  ///< no shadow map (render::RenderSettings::shadows)
+  int shadowSize = 0;      ///< shadow map texels a side; 0: render::shadowMapSizeFor(pixelScale)
   bool quiet = false;
 
   // Through a display (--display): --out is a folder.

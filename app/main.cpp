@@ -45,6 +45,9 @@ void addDisplayOptions(CLI::App* c, mpscave::app::RenderOptions& o) {
       "--no-shadows", o.noShadows,
       "No shadow map (on a software renderer most of a small view's time, taken from the simulation's "
       "cores in a live run)");
+  c->add_option("--shadow-size", o.shadowSize,
+                "Shadow map texels a side (default: 2048 scaled with --pixel-scale, at least 512)")
+      ->check(CLI::Range(16, 16384));
   c->add_option("--display", o.display,
                   "Display file (assets/displays/*.json or a ParaView .pvx): per-wall, per-eye images and the "
                   "unfolded CAVE");

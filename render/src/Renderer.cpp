@@ -292,7 +292,7 @@ struct Renderer::Impl {
     ortho(2, 3) = -1.0f;  // depth 0 .. 4 radius from the light
     lightViewProjection = ortho * lightView;
     glBindFramebuffer(GL_FRAMEBUFFER, shadowFbo.get());
-    glViewport(0, 0, 2048, 2048);
+    glViewport(0, 0, settings.shadowMapSize, settings.shadowMapSize);
     glClear(GL_DEPTH_BUFFER_BIT);
     glEnable(GL_DEPTH_TEST);
     glDisable(GL_CULL_FACE);
@@ -485,7 +485,9 @@ Renderer::Renderer(GlContext& context, RenderSettings settings, std::string shad
   r.ground = upload(groundQuad(r.settings));
 
   r.shadowMap = gl::texture(GL_TEXTURE_2D);
-  glTextureStorage2D(r.shadowMap.get(), 1, GL_DEPTH_COMPONENT24, 2048, 2048);
+  r.settings.shadowMapSize = std::max(16, settings.shadowMapSize);
+  glTextureStorage2D(r.shadowMap.get(), 1, GL_DEPTH_COMPONENT24, r.settings.shadowMapSize,
+                     r.settings.shadowMapSize);
   glTextureParameteri(r.shadowMap.get(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
   glTextureParameteri(r.shadowMap.get(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   glTextureParameteri(r.shadowMap.get(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);

@@ -177,6 +177,35 @@ TEST(Renderer, GoldenLitBox) {
   expectMatchesGolden(renderOne(r, cameraView({1.7f, -1.4f, 1.2f}, {0.0f, 0.0f, 0.2f})), "lit_box");
 }
 
+// The shadow map's size follows the views' pixel scale; a 512^2 map casts the lit box's shadow where the
+// full-size map does (seen from the side it falls on), its edge a little softer.
+TEST(Renderer, ShadowMapSizeFollowsThePixelScale) {
+  EXPECT_EQ(shadowMapSizeFor(1.0), 2048);
+  EXPECT_EQ(shadowMapSizeFor(0.6), 2048);
+  EXPECT_EQ(shadowMapSizeFor(0.5), 1024);
+  EXPECT_EQ(shadowMapSizeFor(0.25), 512);
+  EXPECT_EQ(shadowMapSizeFor(0.02), 512);
+  EXPECT_EQ(shadowMapSizeFor(3.0), 2048);
+  auto render = [](int shadowMapSize, bool shadows) {
+    RenderSettings s;
+    s.checkerSize = 0.25f;
+    s.shadowMapSize = shadowMapSize;
+    s.shadows = shadows;
+    Renderer r(context(), s);
+    r.setSceneMeshes(
+        {{"box", boxMesh({-0.3f, -0.3f, 0.0f}, {0.3f, 0.3f, 0.5f}), Eigen::Vector3f(0.75f, 0.35f, 0.2f)}});
+    return renderOne(r, cameraView({-1.6f, 1.5f, 1.3f}, {-0.2f, 0.2f, 0.1f}));  // on the shadow's side
+  };
+  const Image full = render(2048, true), small = render(512, true), none = render(2048, false);
+  const ImageComparison shadow = compareImages(full, none, 6), scaled = compareImages(small, full, 6);
+  std::printf(
+      "lit box: the shadow changes %.2f %% of the pixels; a 512^2 map differs from 2048^2 in %.2f %%\n",
+      100.0 * shadow.differingFraction, 100.0 * scaled.differingFraction);
+  EXPECT_GT(shadow.differingFraction, 0.02);  // the box casts a shadow on the floor
+  EXPECT_LT(scaled.differingFraction, 0.1 * shadow.differingFraction);
+  EXPECT_GT(compareImages(small, full, 0).differing, 0) << "the shadow map's size was not used";
+}
+
 /// A slab of water 0.12 m deep over the checkered floor, seen obliquely.
 TriangleMesh waterSlab() {
   return boxMesh({-0.6f, -0.6f, 0.0f}, {0.6f, 0.6f, 0.12f});

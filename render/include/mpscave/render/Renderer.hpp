@@ -46,7 +46,17 @@ struct RenderSettings {
   float refractionStrength = 0.04f;  ///< screen-space offset of the refracted image per unit normal
   float exposure = 1.0f;
   bool shadows = true;
+  int shadowMapSize = 2048;  ///< the sun's shadow map, texels a side (>= 16)
 };
+
+/// The shadow map's texels a side for views at `pixelScale` of their screens' pixels: 2048 at full size,
+/// scaled with the pixels (so that a texel covers as many pixels at any scale) to the next power of two,
+/// at least 512 (a coarser map would need a larger depth bias against self-shadowing).
+inline int shadowMapSizeFor(double pixelScale) {
+  int size = 512;
+  while (size < 2048 && size < 2048.0 * pixelScale) size *= 2;
+  return size;
+}
 
 /// How the particle view colours particles.
 struct ParticleColouring {
