@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
   std::printf("%-4s %-11s %-8s %7s %7s %3s %9s %11s %6s |", "dim", "solver", "walls", "fluid", "total", "thr",
               "ms/step", "Mpart-st/s", "iters");
   for (int p = 0; p < PhaseTimes::Count; ++p) std::printf(" %9.9s", PhaseTimes::name(p));
-  std::printf(" | %8s\n", "peak MiB");
+  std::printf(" | %9s | %8s\n", "sol.setup", "peak MiB");
   for (const Case& c : cases) {
     for (const std::string& solver : solvers)
       for (const std::string& wallModel : walls)
@@ -114,12 +114,15 @@ int main(int argc, char** argv) {
           const PhaseTimes& after = sim->phaseTimes();
           for (int p = 0; p < PhaseTimes::Count; ++p)
             std::printf(" %9.3f", 1e3 * (after.seconds[p] - before.seconds[p]) / measured);
-          std::printf(" | %8.1f\n", peakMemoryMiB());
+          std::printf(" | %9.3f | %8.1f\n",
+                      1e3 * (after.solveSetupSeconds - before.solveSetupSeconds) / measured, peakMemoryMiB());
           std::fflush(stdout);
         }
   }
   std::printf(
-      "(ms per phase per step; Mpart-st/s = million fluid particle-steps per second; peak memory is the\n"
+      "(ms per phase per step; sol.setup: the part of the solve spent setting up its preconditioner and\n"
+      " deflation (or factorisation); Mpart-st/s = million fluid particle-steps per second; peak memory is "
+      "the\n"
       " process's so far; tolerance %.0e; measured after %.2f s of simulated collapse; neighbour scan %s)\n",
       tolerance, warmup, neighbourScanDescription());
   return 0;

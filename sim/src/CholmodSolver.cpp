@@ -1,5 +1,6 @@
 // The only translation unit that includes SuiteSparse (through Eigen's CHOLMOD wrapper).
 #include <Eigen/CholmodSupport>
+#include <chrono>
 
 #include "mpscave/sim/PressureSolver.hpp"
 
@@ -13,7 +14,10 @@ class CholmodSolver final : public PressureSolver {
     // CHOLMOD takes column-major storage; A is symmetric, so its row-major storage is A^T = A.
     const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::ColMajor, int>> colMajor(
         a.rows(), a.cols(), a.nonZeros(), a.outerIndexPtr(), a.innerIndexPtr(), a.valuePtr());
+    const auto setupStart = std::chrono::steady_clock::now();
     llt_.compute(colMajor);
+    report.setupSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - setupStart).count();
     if (llt_.info() != Eigen::Success) return report;
     x = llt_.solve(b);
     const double bn = b.norm();

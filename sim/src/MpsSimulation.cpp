@@ -1011,6 +1011,7 @@ void MpsSimulation<Dim>::solve(StepReport& report) {
   report.unknowns = rowParticle_.size() - report.isolatedParticles;  // isolated rows are the identity
   if (report.unknowns > 0) {
     const SolveReport s = solver_->solve(a_, b_, solution_);
+    times_.solveSetupSeconds += s.setupSeconds;
     report.solverIterations = s.iterations;
     report.solverResidual = s.residual;
     if (!s.converged) {

@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <type_traits>
 #include <vector>
@@ -38,11 +39,14 @@ class ConjugateGradientSolver final : public PressureSolver {
       report.converged = true;
       return report;
     }
+    const auto setupStart = std::chrono::steady_clock::now();
     if constexpr (std::is_same_v<Preconditioner, BlockSymmetricGaussSeidel>)
       preconditioner_.compute(a, blocksFor(n), chunksFor(n));
     else
       preconditioner_.compute(a, blocksFor(n));
     const bool deflate = kDeflated && deflation_.compute(a, slabsFor(n));
+    report.setupSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - setupStart).count();
     r_.resize(n);
     z_.resize(n);
     p_.resize(n);

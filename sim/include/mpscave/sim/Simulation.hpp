@@ -56,6 +56,7 @@ struct Diagnostics {
 struct PhaseTimes {
   enum Phase { Neighbours, NumberDensity, Viscosity, Assembly, Solve, Correction, Count };
   std::array<double, Count> seconds{};
+  double solveSetupSeconds = 0.0;  ///< part of Solve: the solver's setup (preconditioner, deflation, factor)
   static const char* name(int phase);
 };
 
