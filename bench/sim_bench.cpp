@@ -121,9 +121,9 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "(ms per phase per step; sol.setup: the part of the solve spent setting up its preconditioner and\n"
-      " deflation (or factorisation); Mpart-st/s = million fluid particle-steps per second; peak memory is "
-      "the\n"
-      " process's so far; tolerance %.0e; measured after %.2f s of simulated collapse; neighbour scan %s)\n",
+      " deflation, or its factorisation; Mpart-st/s = million fluid particle-steps per second; peak\n"
+      " memory is the process's so far; tolerance %.0e; measured after %.2f s of simulated collapse;\n"
+      " neighbour scan %s)\n",
       tolerance, warmup, neighbourScanDescription());
   return 0;
 }

@@ -16,8 +16,7 @@ struct SolveReport {
   int iterations = 0;     ///< CG iterations (0 for a direct solve)
   double residual = 0.0;  ///< |b - Ax| / |b| reached
   bool converged = false;
-  double setupSeconds =
-      0.0;  ///< of the solve's time: preconditioner and deflation (CG), factorisation (CHOLMOD)
+  double setupSeconds = 0.0;  ///< preconditioner and deflation (CG) or factorisation (CHOLMOD)
 };
 
 /// Solves A x = b for a symmetric positive definite A. Not thread-safe; one per simulation.
