@@ -473,6 +473,7 @@ Renderer::Renderer(GlContext& context, RenderSettings settings, std::string shad
   r.context = &context;
   r.settings = settings;
   r.settings.samples = std::clamp(settings.samples, 1, std::max(1, context.maxSamples()));
+  r.settings.shadowMapSize = std::max(16, settings.shadowMapSize);
   r.shaderDir = shaderDir.empty() ? defaultShaderDirectory() : shaderDir;
   r.sky = Program(r.shaderDir, "fullscreen.vert", "sky.frag");
   r.opaque = Program(r.shaderDir, "mesh.vert", "opaque.frag");
@@ -485,7 +486,6 @@ Renderer::Renderer(GlContext& context, RenderSettings settings, std::string shad
   r.ground = upload(groundQuad(r.settings));
 
   r.shadowMap = gl::texture(GL_TEXTURE_2D);
-  r.settings.shadowMapSize = std::max(16, settings.shadowMapSize);
   glTextureStorage2D(r.shadowMap.get(), 1, GL_DEPTH_COMPONENT24, r.settings.shadowMapSize,
                      r.settings.shadowMapSize);
   glTextureParameteri(r.shadowMap.get(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);

@@ -168,12 +168,19 @@ TEST(Renderer, ViewsLandInTheirViewportsAndTargets) {
   EXPECT_NEAR(redPixels(images[1]).cx, 50.0, 1.0);
 }
 
-TEST(Renderer, GoldenLitBox) {
+/// The lit box's scene: a box on the checkered floor, under the sun.
+RenderSettings litBoxSettings() {
   RenderSettings s;
   s.checkerSize = 0.25f;
-  Renderer r(context(), s);
-  r.setSceneMeshes(
-      {{"box", boxMesh({-0.3f, -0.3f, 0.0f}, {0.3f, 0.3f, 0.5f}), Eigen::Vector3f(0.75f, 0.35f, 0.2f)}});
+  return s;
+}
+std::vector<SceneMesh> litBox() {
+  return {{"box", boxMesh({-0.3f, -0.3f, 0.0f}, {0.3f, 0.3f, 0.5f}), Eigen::Vector3f(0.75f, 0.35f, 0.2f)}};
+}
+
+TEST(Renderer, GoldenLitBox) {
+  Renderer r(context(), litBoxSettings());
+  r.setSceneMeshes(litBox());
   expectMatchesGolden(renderOne(r, cameraView({1.7f, -1.4f, 1.2f}, {0.0f, 0.0f, 0.2f})), "lit_box");
 }
 
@@ -187,13 +194,11 @@ TEST(Renderer, ShadowMapSizeFollowsThePixelScale) {
   EXPECT_EQ(shadowMapSizeFor(0.02), 512);
   EXPECT_EQ(shadowMapSizeFor(3.0), 2048);
   auto render = [](int shadowMapSize, bool shadows) {
-    RenderSettings s;
-    s.checkerSize = 0.25f;
+    RenderSettings s = litBoxSettings();
     s.shadowMapSize = shadowMapSize;
     s.shadows = shadows;
     Renderer r(context(), s);
-    r.setSceneMeshes(
-        {{"box", boxMesh({-0.3f, -0.3f, 0.0f}, {0.3f, 0.3f, 0.5f}), Eigen::Vector3f(0.75f, 0.35f, 0.2f)}});
+    r.setSceneMeshes(litBox());
     return renderOne(r, cameraView({-1.6f, 1.5f, 1.3f}, {-0.2f, 0.2f, 0.1f}));  // on the shadow's side
   };
   const Image full = render(2048, true), small = render(512, true), none = render(2048, false);
