@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -189,6 +190,10 @@ class MpsSimulation final : public Simulation {
  private:
   Snapshot snapshotHeader() const;                             ///< time, step, dimension and l0 only
   std::vector<std::uint32_t> inIdOrder(bool fluidOnly) const;  ///< particle indices by id
+  /// Rejects, before anything is allocated or generated, a scene too large for the simulator: an l0 far too
+  /// small for its boxes (the lattice loops would run for hours) or a domain whose neighbour grid or solid
+  /// field would not fit in memory. InputError naming the key to change.
+  void checkSize(const std::vector<SolidShape>& solids) const;
   void generateParticles(const std::vector<SolidShape>& solids);
   /// Outflows remove the fluid inside them, inflows emit the layers that are due (before a step).
   void applyOpenBoundaries(StepReport& report);
@@ -312,6 +317,10 @@ class MpsSimulation final : public Simulation {
   /// (wall centres l0/2 behind the surface, water l0/2 in front) for surfaces between sites, and a layer
   /// for thin parts.
   static constexpr double kSolidMargin = 0.25;
+  /// Size limits (checkSize): particles, with 32-bit neighbour lists of up to 128 entries a particle; cells
+  /// of the neighbour grid and samples of the solid field.
+  static constexpr std::size_t kMaxParticles = std::size_t{1} << 25;
+  static constexpr std::size_t kMaxGridCells = std::size_t{1} << 28;
   Scene scene_;
   double l0_;
   double reGrad_, reLap_, reMax_;  // m
@@ -388,6 +397,7 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
   gravity_ = scene.gravity.head<Dim>();
   domainMin_ = scene.domain.min.head<Dim>();
   domainMax_ = scene.domain.max.head<Dim>();
+  checkSize(solids);
   const Vec margin = Vec::Constant(reMax_ + 2 * l0_);
   // Cells of half the list radius (sortAndListNeighbours follows the radius): fewer candidates per
   // particle than cells of the full radius, and a cell order closer to lexicographic, which the
@@ -400,6 +410,55 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
   generateParticles(solids);
   computeWallDensity();
   if (!solids.empty()) solidField_ = SolidField<Dim>(solids, scene.domain, 0.5 * l0_);
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::checkSize(const std::vector<SolidShape>& solids) const {
+  // Counted in floating point: an absurd scene must not overflow the count itself.
+  auto span = [&](const Box& b, double grow, double spacing, double extra) {
+    double n = 1.0;
+    for (int a = 0; a < Dim; ++a) n *= std::max(0.0, b.max[a] - b.min[a] + 2.0 * grow) / spacing + extra;
+    return n;
+  };
+  auto count = [](double n) {  // a whole number, or to two digits past a billion
+    std::ostringstream s;
+    if (n < 1e9)
+      s << static_cast<long long>(n);
+    else
+      s << std::setprecision(2) << n;
+    return s.str();
+  };
+  const std::string spacing = [&] {
+    std::ostringstream s;
+    s << l0_;
+    return s.str();
+  }();
+  // Lattice sites the generator visits (an upper bound on the particles): forLattice's ranges.
+  double sites = 0.0;
+  for (const auto& f : scene_.fluid) sites += span(f.box, 0.0, l0_, 3.0);
+  if (scene_.tank)
+    sites += span(scene_.tank->inner, (scene_.tank->wallLayers + scene_.tank->dummyLayers) * l0_, l0_, 3.0);
+  for (const auto& o : scene_.obstacles) sites += span(o, 0.0, l0_, 3.0);
+  for (const auto& shape : solids) sites += span(shape.bounds, 0.0, l0_, 3.0);
+  if (sites > static_cast<double>(kMaxParticles))
+    throw InputError(scene_.file, "/l0",
+                     "at l0 = " + spacing + " m the scene's fluid, walls and solids span " + count(sites) +
+                         " lattice sites; the simulator takes at most " + count(kMaxParticles) +
+                         " particles (its neighbour lists index in 32 bits): make l0 larger");
+  // The neighbour grid (NeighbourGrid: cells of half the list radius over the domain and its margin) holds
+  // six bytes a cell; the solid field (SolidField), for meshes, a float every l0/2.
+  const double gridCells = span(scene_.domain, reMax_ + 2 * l0_, 0.5 * (reMax_ + predictedSkin_ * l0_), 2.0);
+  if (gridCells > static_cast<double>(kMaxGridCells))
+    throw InputError(scene_.file, "/domain",
+                     "the neighbour grid over the domain would have " + count(gridCells) +
+                         " cells at l0 = " + spacing + " m; at most " + count(kMaxGridCells) +
+                         " (1.5 GiB): make the domain smaller or l0 larger");
+  const double samples = span(scene_.domain, 0.0, 0.5 * l0_, 3.0);
+  if (!solids.empty() && samples > static_cast<double>(kMaxGridCells))
+    throw InputError(scene_.file, "/domain",
+                     "the meshes' distance field over the domain would have " + count(samples) +
+                         " samples (every l0/2); at most " + count(kMaxGridCells) +
+                         " (1 GiB): make the domain smaller or l0 larger");
 }
 
 template <int Dim>

@@ -75,6 +75,10 @@ TEST_F(SimulateCommand, BadSceneFilesExitWithCode2AndWriteNothing) {
       {R"({"format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02, "time": {"end": 1},
           "obstacles": [{"min": [0.05, 0.05], "max": [0.2, 0.2]}], "fluid": [{"min": [0, 0], "max": [0.1, 0.1]}]})",
        "/fluid/0"},
+      // Too fine for the simulator: rejected at once, not after hours of lattice loops.
+      {R"({"format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 1e-7, "time": {"end": 1},
+          "tank": {"min": [0, 0], "max": [0.2, 0.2]}, "fluid": [{"min": [0, 0], "max": [0.1, 0.1]}]})",
+       "/l0"},
   };
   for (const auto& [text, pointer] : cases) {
     const std::string scene = writeScene(text);

@@ -2,9 +2,11 @@
 // with wall particles at the surface and dummy particles inside.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 
 #include "SimTestSupport.hpp"
+#include "mpscave/sim/Errors.hpp"
 #include "mpscave/sim/Particles.hpp"
 #include "mpscave/sim/Scene.hpp"
 #include "mpscave/sim/Simulation.hpp"
@@ -87,4 +89,52 @@ TEST(ParticleSetup, DryWallsKeepTheNumberDensityOfTheirWalls) {
   }
   EXPECT_GT(dry, 500);
   EXPECT_GT(dryAtSurface, 50);
+}
+
+// A scene too large for the simulator is refused before anything is generated or allocated, with the key
+// to change: an l0 far too small for its boxes (the lattice loops would run for hours), a domain whose
+// neighbour grid or meshes' distance field would not fit in memory (std::bad_alloc before).
+TEST(ParticleSetup, ScenesTooLargeAreRefusedAtOnce) {
+  auto refusal = [](const Scene& scene, const std::vector<SolidShape>& solids = {}) {
+    const auto start = std::chrono::steady_clock::now();
+    try {
+      Simulation::create(scene, solids);
+    } catch (const InputError& e) {
+      EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1.0);
+      return std::make_pair(e.pointer(), std::string(e.what()));
+    }
+    ADD_FAILURE() << "no InputError";
+    return std::make_pair(std::string(), std::string());
+  };
+  Scene fine = test::shippedScene("dam_break_2d.json");
+  fine.l0 = 1e-7;
+  const auto [l0Pointer, l0Message] = refusal(fine);
+  EXPECT_EQ(l0Pointer, "/l0");
+  EXPECT_NE(l0Message.find("at most 33554432 particles"), std::string::npos) << l0Message;
+
+  Scene wide = test::shippedScene("dam_break_2d.json");
+  wide.domain.min = Eigen::Vector3d(-1e6, -1e6, 0);
+  wide.domain.max = Eigen::Vector3d(1e6, 1e6, 0);
+  const auto [domainPointer, domainMessage] = refusal(wide);
+  EXPECT_EQ(domainPointer, "/domain");
+  EXPECT_NE(domainMessage.find("neighbour grid"), std::string::npos) << domainMessage;
+
+  // 3D with a mesh: the grid fits (cells of 1.6 l0), the distance field every l0/2 would not.
+  Scene room = test::shippedScene("dam_break_3d.json");
+  room.domain.max = Eigen::Vector3d::Constant(250 * room.l0);  // 2.5 m across: 1000^3 samples
+  room.domain.min = -room.domain.max;
+  SolidShape block;
+  block.name = "block";
+  block.bounds = room.fluid.at(0).box;
+  block.bounds.min.x() = block.bounds.max.x();
+  block.bounds.max.x() += 2 * room.l0;
+  block.distance = [](const Eigen::Vector3d&) { return 1.0; };
+  room.meshes.resize(1);
+  const auto [fieldPointer, fieldMessage] = refusal(room, {block});
+  EXPECT_EQ(fieldPointer, "/domain");
+  EXPECT_NE(fieldMessage.find("distance field"), std::string::npos) << fieldMessage;
+
+  // The shipped scenes are far inside the limits.
+  for (const char* name : {"dam_break_2d.json", "dam_break_3d.json", "hydrostatic_2d.json"})
+    EXPECT_NO_THROW(Simulation::create(test::shippedScene(name))) << name;
 }
