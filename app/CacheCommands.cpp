@@ -77,30 +77,19 @@ std::optional<Eigen::Vector3d> vectorFrom(const json& j) {
 class CacheFrames final : public WaterFrames {
  public:
   explicit CacheFrames(const std::string& path) : path_(path), reader_(path) {
-    const json meta = json::parse(reader_.header().metadata);
-    const json& w = meta.value("water_surface", json::object());
-    section_.method = w.value("method", section_.method);
-    section_.rasteriser = w.value("rasteriser", section_.rasteriser);
-    section_.lengthsInL0 = w.value("lengths_in_l0", true);
-    if (w.contains("voxel_size") && !w["voxel_size"].is_null()) section_.voxelSize = w["voxel_size"].get<double>();
-    if (w.contains("particle_radius") && !w["particle_radius"].is_null())
-      section_.particleRadius = w["particle_radius"].get<double>();
-    if (w.contains("search_radius") && !w["search_radius"].is_null()) section_.searchRadius = w["search_radius"].get<double>();
-    section_.smoothingPasses = w.value("smoothing_passes", section_.smoothingPasses);
-    section_.adaptivity = w.value("adaptivity", section_.adaptivity);
-    section_.slabThickness = w.value("slab_thickness", section_.slabThickness);
-    if (meta.contains("viewer")) {
-      sim::Viewer v;
-      v.position = vectorFrom(meta["viewer"].value("position", json(nullptr)));
-      v.lookAt = vectorFrom(meta["viewer"].value("look_at", json(nullptr)));
-      viewer_ = v;
+    std::string scene;
+    try {
+      const json meta = json::parse(reader_.header().metadata);
+      readMetadata(meta);
+      scene = meta.value("scene", std::string());
+    } catch (const json::exception& e) {  // the header's CRC-less JSON edited or damaged: wrong types
+      throw sim::InputError(path, "", std::string("damaged metadata in its header: ") + e.what());
     }
     if (reader_.frames() > 0) {
       const sim::Snapshot first = reader_.read(0).snapshot;
       for (const auto& p : first.positions) bounds_.extend(p);
     }
     // The scene's meshes, when its file is still where the bake read it.
-    const std::string scene = meta.value("scene", std::string());
     if (!scene.empty() && std::filesystem::exists(scene)) {
       statics_ = sceneStatics(sim::loadScene(scene));
     } else if (!scene.empty()) {
@@ -108,6 +97,7 @@ class CacheFrames final : public WaterFrames {
                    path.c_str(), scene.c_str());
     }
   }
+
   const sim::ParticleCacheReader& reader() const { return reader_; }
   std::size_t count() const override { return reader_.frames(); }
   double time(std::size_t k) const override { return reader_.time(k); }
@@ -123,6 +113,29 @@ class CacheFrames final : public WaterFrames {
   }
 
  private:
+  /// The bake's surface settings and viewer.
+  void readMetadata(const json& meta) {
+    const json& w = meta.value("water_surface", json::object());
+    section_.method = w.value("method", section_.method);
+    section_.rasteriser = w.value("rasteriser", section_.rasteriser);
+    section_.lengthsInL0 = w.value("lengths_in_l0", true);
+    if (w.contains("voxel_size") && !w["voxel_size"].is_null())
+      section_.voxelSize = w["voxel_size"].get<double>();
+    if (w.contains("particle_radius") && !w["particle_radius"].is_null())
+      section_.particleRadius = w["particle_radius"].get<double>();
+    if (w.contains("search_radius") && !w["search_radius"].is_null())
+      section_.searchRadius = w["search_radius"].get<double>();
+    section_.smoothingPasses = w.value("smoothing_passes", section_.smoothingPasses);
+    section_.adaptivity = w.value("adaptivity", section_.adaptivity);
+    section_.slabThickness = w.value("slab_thickness", section_.slabThickness);
+    if (meta.contains("viewer")) {
+      sim::Viewer v;
+      v.position = vectorFrom(meta["viewer"].value("position", json(nullptr)));
+      v.lookAt = vectorFrom(meta["viewer"].value("look_at", json(nullptr)));
+      viewer_ = v;
+    }
+  }
+
   std::string path_;
   sim::ParticleCacheReader reader_;
   sim::WaterSurface section_;

@@ -544,7 +544,7 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
   json root;
   try {
     root = json::parse(jsonText);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // a syntax error, or a number out of double's range (1e999)
     throw InputError(file, "", std::string("not valid JSON: ") + e.what());
   }
   Scene s;

@@ -365,6 +365,17 @@ TEST_F(SimulateCommand, BakeAndPlayACache) {
           (dir_ / "h").string());
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("no frame before it to play"), std::string::npos) << r.output;
+  // The header's metadata (JSON, not covered by a CRC) edited to a wrong type: exit 2 naming the file.
+  std::string edited = whole;
+  const auto method = edited.find("\"method\":\"smooth\"");
+  ASSERT_NE(method, std::string::npos) << "the cache's metadata names the surface method";
+  edited.replace(method + 9, 8, "12345678");
+  std::ofstream(dir_ / "meta.mpscache", std::ios::binary) << edited;
+  r = run("play " + (dir_ / "meta.mpscache").string() + " --display " + cave + " --out " +
+          (dir_ / "m").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("meta.mpscache: damaged metadata in its header"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "m"));
 }
 
 // `mpscave run`: off-screen the pipeline runs in lock step, so two runs give the same images; live in a

@@ -142,6 +142,10 @@ TEST(Scene, SolidLayersFollowTheWallModel) {
 
 TEST(Scene, NotJsonAndMissingFile) {
   EXPECT_EQ(errorOf("{ not json").first, "");
+  // A number beyond double's range is a JSON error too (it escaped as exit code 1 without the file's name).
+  const auto [pointer, message] = errorOf(edited("\"l0\": 0.01", "\"l0\": 1e999"));
+  EXPECT_EQ(pointer, "");
+  EXPECT_NE(message.find("not valid JSON"), std::string::npos) << message;
   try {
     loadScene("/nonexistent/scene.json");
     FAIL();

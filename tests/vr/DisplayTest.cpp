@@ -110,6 +110,12 @@ TEST(Display, ZeroOrNegativeSizesAndUnknownStereoModesAreRejected) {
       "right_eye": {"fov_deg": {"left": -40, "right": 40, "up": 40, "down": -40}}}})");
   EXPECT_NE(errorOf(hmd).find("left must be less than right"), std::string::npos) << errorOf(hmd);
   EXPECT_NE(errorOf((dir / "missing.json").string()).find("cannot open"), std::string::npos);
+  // A number beyond double's range: a JSON error naming the file (it escaped as nlohmann's out_of_range).
+  const std::string huge = test::writeFile(
+      dir / "huge.json",
+      std::string(kCaveHead) +
+          R"({"name": "front", "pixels": [64, 64], "lower_left": [-1e999, 0, -1], "lower_right": [1, 0, -1], "upper_left": [-1, 2, -1]}]})");
+  EXPECT_NE(errorOf(huge).find("huge.json: not valid JSON"), std::string::npos) << errorOf(huge);
 }
 
 TEST(Display, BadPvxFilesNameTheMachineAndTheLine) {

@@ -251,12 +251,7 @@ const Screen* Display::screen(const std::string& wanted) const {
 }
 
 Display parseDisplayJson(const std::string& text, const std::string& file) {
-  json root;
-  try {
-    root = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw ConfigError(file, "byte " + std::to_string(e.byte), std::string("not valid JSON: ") + e.what());
-  }
+  const json root = detail::parseJsonText(text, file);
   const JsonObject o(root, "", file,
                      {"version", "type", "name", "description", "stereo", "clip", "walls", "hmd", "output",
                       "through", "wall", "window", "openxr"});

@@ -13,10 +13,16 @@ json readJsonFile(const std::string& path) {
   if (!in) throw ConfigError(path, "", "cannot open the file");
   std::stringstream text;
   text << in.rdbuf();
+  return parseJsonText(text.str(), path);
+}
+
+json parseJsonText(const std::string& text, const std::string& file) {
   try {
-    return json::parse(text.str());
+    return json::parse(text);
   } catch (const json::parse_error& e) {
-    throw ConfigError(path, "byte " + std::to_string(e.byte), std::string("not valid JSON: ") + e.what());
+    throw ConfigError(file, "byte " + std::to_string(e.byte), std::string("not valid JSON: ") + e.what());
+  } catch (const json::exception& e) {  // a number out of double's range (1e999)
+    throw ConfigError(file, "", std::string("not valid JSON: ") + e.what());
   }
 }
 

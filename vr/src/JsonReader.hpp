@@ -15,6 +15,9 @@ using json = nlohmann::json;
 
 /// Parses a whole file; a syntax error names the file and the byte.
 json readJsonFile(const std::string& path);
+/// Parses JSON text from `file` (for messages): ConfigError for a syntax error (naming the byte) or a
+/// number out of double's range.
+json parseJsonText(const std::string& text, const std::string& file);
 
 /// One JSON object: unknown keys are rejected when it is made.
 class JsonObject {
