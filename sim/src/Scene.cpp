@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -795,6 +796,7 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
 }
 
 Scene loadScene(const std::string& path) {
+  if (std::filesystem::is_directory(path)) throw InputError(path, "", "a folder, not a scene file");
   std::ifstream in(path);
   if (!in) throw InputError(path, "", "cannot open scene file (missing or unreadable)");
   std::stringstream buffer;

@@ -153,6 +153,12 @@ TEST(Scene, NotJsonAndMissingFile) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/scene.json"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("cannot open"), std::string::npos);
   }
+  try {
+    loadScene(MPSCAVE_ASSETS);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("a folder, not a scene file"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Scene, DocumentationIsTheParameterTable) {
