@@ -144,6 +144,7 @@ TriangleMesh readPly(const std::string& path) {
     } else if (word == "element") {
       std::size_t count = 0;
       words >> element >> count;
+      if (!words) fail("bad element line \"" + line + "\"");
       if (element == "vertex") vertices = count;
       if (element == "face") faces = count;
     } else if (word == "property" && element == "vertex") {
@@ -156,6 +157,19 @@ TriangleMesh readPly(const std::string& path) {
     }
   }
   if (vertexProps != 3 && vertexProps != 6) fail("expected vertex x y z [nx ny nz]");
+  // The counts the header gives must fit in what follows it (at least a byte and a separator a number in
+  // ASCII), before anything is allocated for them: a damaged header must not ask for exabytes.
+  const auto body = in.tellg();
+  in.seekg(0, std::ios::end);
+  const double left = static_cast<double>(in.tellg() - body);
+  in.seekg(body);
+  const double vertexBytes =
+      binary ? 4.0 * static_cast<double>(vertexProps) : 2.0 * static_cast<double>(vertexProps);
+  const double faceBytes = binary ? 13.0 : 8.0;
+  if (static_cast<double>(vertices) * vertexBytes + static_cast<double>(faces) * faceBytes > left)
+    fail("the header gives " + std::to_string(vertices) + " vertices and " + std::to_string(faces) +
+         " faces, more than the file's " + std::to_string(static_cast<long long>(left)) +
+         " bytes after it hold (truncated or damaged)");
   TriangleMesh mesh;
   mesh.positions.resize(vertices);
   mesh.normals.assign(vertices, Eigen::Vector3f::Zero());

@@ -61,13 +61,33 @@ TEST(MeshIo, UnknownExtensionAndBrokenFilesAreReported) {
     s << in.rdbuf();
     bytes = s.str();
   }
-  std::ofstream(path, std::ios::binary) << bytes.substr(0, bytes.size() - 20);
-  try {
-    readPly(path);
-    FAIL() << "a truncated PLY was read";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("ends before"), std::string::npos) << e.what();
-  }
+  auto errorOf = [&](const std::string& content) {
+    std::ofstream(path, std::ios::binary) << content;
+    try {
+      readPly(path);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(read)");
+  };
+  const std::string cut = errorOf(bytes.substr(0, bytes.size() - 20));
+  EXPECT_NE(cut.find("more than the file's"), std::string::npos) << cut;
+  EXPECT_NE(cut.find("truncated or damaged"), std::string::npos) << cut;
+  // A damaged count is refused before anything is allocated for it (it threw std::length_error, which
+  // the command line reported as "vector::_M_default_append").
+  const auto faces = bytes.find("element face 4");
+  ASSERT_NE(faces, std::string::npos);
+  const std::string huge = errorOf(std::string(bytes).replace(faces, 14, "element face 5000000000000"));
+  EXPECT_NE(huge.find("5000000000000 faces, more than the file's"), std::string::npos) << huge;
+  const std::string overflow =
+      errorOf(std::string(bytes).replace(faces, 14, "element face 99999999999999999999999"));
+  EXPECT_NE(overflow.find("bad element line"), std::string::npos) << overflow;
+  // ASCII: a face list that ends early.
+  const std::string ascii = errorOf(
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 2\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"
+      "3 0 1                   \n");
+  EXPECT_NE(ascii.find("ends before its 2 faces"), std::string::npos) << ascii;
 }
 
 }  // namespace
