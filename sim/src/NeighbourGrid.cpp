@@ -8,6 +8,9 @@
 #include <cassert>
 #include <cmath>
 #include <limits>
+#include <numeric>
+#include <stdexcept>
+#include <string>
 
 #if defined(__GNUC__) && defined(__x86_64__)
 #include <immintrin.h>
@@ -18,6 +21,14 @@ namespace mpscave::sim {
 
 namespace {
 constexpr std::int64_t kDilationWidth = 256;  // neighbouring lines swept together by one task
+
+/// The lists' offsets are 32-bit: more entries than they index must stop the run, not wrap around.
+void checkListEntries(std::uint64_t entries) {
+  if (entries > std::numeric_limits<std::uint32_t>::max())
+    throw std::length_error(
+        "neighbour lists: " + std::to_string(entries) +
+        " entries, more than their 32-bit offsets index (fewer particles or shorter radii)");
+}
 
 #ifdef MPSCAVE_AVX2_SCAN
 /// For each 8-bit mask, the lanes that are set, in order (then zeros): the permutation that packs the
@@ -425,6 +436,7 @@ void NeighbourGrid<Dim>::listInBins(const std::vector<Vec>& x, const std::vector
       chunkUsed_[c] = used;
     }
   });
+  checkListEntries(std::accumulate(chunkUsed_.begin(), chunkUsed_.end(), std::uint64_t{0}));
   for (std::size_t i = 0; i < n; ++i) out.offsets[i + 1] += out.offsets[i];
   out.indices.resize(out.offsets[n]);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 4), [&](const auto& range) {
@@ -501,6 +513,9 @@ std::size_t NeighbourGrid<Dim>::repair(const std::vector<Vec>& x, const std::vec
   kept_.indices.swap(out.indices);
   out.offsets.resize(n + 1);
   out.offsets[0] = 0;
+  // A bound (the old lists whole, and the new): within a few per cent of the limit it stops a run early.
+  checkListEntries(std::uint64_t{kept_.offsets[n]} + used +
+                   std::accumulate(chunkUsed_.begin() + 1, chunkUsed_.end(), std::uint64_t{0}));
   for (std::size_t i = 0; i < n; ++i)
     out.offsets[i + 1] =
         out.offsets[i] + (redoLength_[i] == kKept ? kept_.offsets[i + 1] - kept_.offsets[i] : redoLength_[i]);
