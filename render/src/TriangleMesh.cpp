@@ -158,7 +158,8 @@ TriangleMesh readPly(const std::string& path) {
   }
   if (vertexProps != 3 && vertexProps != 6) fail("expected vertex x y z [nx ny nz]");
   // The counts the header gives must fit in what follows it (at least a byte and a separator a number in
-  // ASCII), before anything is allocated for them: a damaged header must not ask for exabytes.
+  // ASCII, the last separator perhaps missing), before anything is allocated for them: a damaged header
+  // must not ask for exabytes.
   const auto body = in.tellg();
   in.seekg(0, std::ios::end);
   const double left = static_cast<double>(in.tellg() - body);
@@ -166,7 +167,7 @@ TriangleMesh readPly(const std::string& path) {
   const double vertexBytes =
       binary ? 4.0 * static_cast<double>(vertexProps) : 2.0 * static_cast<double>(vertexProps);
   const double faceBytes = binary ? 13.0 : 8.0;
-  if (static_cast<double>(vertices) * vertexBytes + static_cast<double>(faces) * faceBytes > left)
+  if (static_cast<double>(vertices) * vertexBytes + static_cast<double>(faces) * faceBytes > left + 1.0)
     fail("the header gives " + std::to_string(vertices) + " vertices and " + std::to_string(faces) +
          " faces, more than the file's " + std::to_string(static_cast<long long>(left)) +
          " bytes after it hold (truncated or damaged)");
