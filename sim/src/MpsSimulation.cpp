@@ -192,8 +192,9 @@ class MpsSimulation final : public Simulation {
   std::vector<std::uint32_t> inIdOrder(bool fluidOnly) const;  ///< particle indices by id
   /// Rejects, before anything is allocated or generated, a scene too large for the simulator: an l0 far too
   /// small for its boxes (the lattice loops would run for hours) or a domain whose neighbour grid or solid
-  /// field would not fit in memory. InputError naming the key to change.
-  void checkSize(const std::vector<SolidShape>& solids) const;
+  /// field would not fit in memory. InputError naming the key to change. The grid's margin around the
+  /// domain and cell edge (m) as the constructor makes it.
+  void checkSize(const std::vector<SolidShape>& solids, double gridMargin, double gridCell) const;
   void generateParticles(const std::vector<SolidShape>& solids);
   /// Outflows remove the fluid inside them, inflows emit the layers that are due (before a step).
   void applyOpenBoundaries(StepReport& report);
@@ -317,6 +318,8 @@ class MpsSimulation final : public Simulation {
   /// (wall centres l0/2 behind the surface, water l0/2 in front) for surfaces between sites, and a layer
   /// for thin parts.
   static constexpr double kSolidMargin = 0.25;
+  /// The solid field's sample spacing, in l0.
+  static constexpr double kSolidFieldSpacing = 0.5;
   /// Size limits (checkSize): particles, with 32-bit neighbour lists of up to 128 entries a particle; cells
   /// of the neighbour grid and samples of the solid field.
   static constexpr std::size_t kMaxParticles = std::size_t{1} << 25;
@@ -397,23 +400,25 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
   gravity_ = scene.gravity.head<Dim>();
   domainMin_ = scene.domain.min.head<Dim>();
   domainMax_ = scene.domain.max.head<Dim>();
-  checkSize(solids);
-  const Vec margin = Vec::Constant(reMax_ + 2 * l0_);
+  const double margin = reMax_ + 2 * l0_;
   // Cells of half the list radius (sortAndListNeighbours follows the radius): fewer candidates per
   // particle than cells of the full radius, and a cell order closer to lexicographic, which the
   // incomplete Cholesky factor likes (fewer iterations).
-  grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - margin, domainMax_ + margin,
-                                               0.5 * (reMax_ + predictedSkin_ * l0_));
+  const double cell = 0.5 * (reMax_ + predictedSkin_ * l0_);
+  checkSize(solids, margin, cell);
+  grid_ = std::make_unique<NeighbourGrid<Dim>>(domainMin_ - Vec::Constant(margin),
+                                               domainMax_ + Vec::Constant(margin), cell);
   solver_ = makePressureSolver(scene.solver, scene.tolerance, scene.maxIterations);
   pairs_.oneWeight = reGrad_ == reLap_;
   inflowTravel_.assign(scene.inflows.size(), l0_);  // the first layer is due when an inflow starts
   generateParticles(solids);
   computeWallDensity();
-  if (!solids.empty()) solidField_ = SolidField<Dim>(solids, scene.domain, 0.5 * l0_);
+  if (!solids.empty()) solidField_ = SolidField<Dim>(solids, scene.domain, kSolidFieldSpacing * l0_);
 }
 
 template <int Dim>
-void MpsSimulation<Dim>::checkSize(const std::vector<SolidShape>& solids) const {
+void MpsSimulation<Dim>::checkSize(const std::vector<SolidShape>& solids, double gridMargin,
+                                   double gridCell) const {
   // Counted in floating point: an absurd scene must not overflow the count itself.
   auto span = [&](const Box& b, double grow, double spacing, double extra) {
     double n = 1.0;
@@ -445,15 +450,14 @@ void MpsSimulation<Dim>::checkSize(const std::vector<SolidShape>& solids) const 
                      "at l0 = " + spacing + " m the scene's fluid, walls and solids span " + count(sites) +
                          " lattice sites; the simulator takes at most " + count(kMaxParticles) +
                          " particles (its neighbour lists index in 32 bits): make l0 larger");
-  // The neighbour grid (NeighbourGrid: cells of half the list radius over the domain and its margin) holds
-  // six bytes a cell; the solid field (SolidField), for meshes, a float every l0/2.
-  const double gridCells = span(scene_.domain, reMax_ + 2 * l0_, 0.5 * (reMax_ + predictedSkin_ * l0_), 2.0);
+  // The neighbour grid holds six bytes a cell; the solid field (SolidField), for meshes, a float every l0/2.
+  const double gridCells = span(scene_.domain, gridMargin, gridCell, 2.0);
   if (gridCells > static_cast<double>(kMaxGridCells))
     throw InputError(scene_.file, "/domain",
                      "the neighbour grid over the domain would have " + count(gridCells) +
                          " cells at l0 = " + spacing + " m; at most " + count(kMaxGridCells) +
                          " (1.5 GiB): make the domain smaller or l0 larger");
-  const double samples = span(scene_.domain, 0.0, 0.5 * l0_, 3.0);
+  const double samples = span(scene_.domain, 0.0, kSolidFieldSpacing * l0_, 3.0);
   if (!solids.empty() && samples > static_cast<double>(kMaxGridCells))
     throw InputError(scene_.file, "/domain",
                      "the meshes' distance field over the domain would have " + count(samples) +
