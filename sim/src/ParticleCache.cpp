@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 
@@ -18,6 +19,7 @@ constexpr char kFrameTag[4] = {'F', 'R', 'M', 'E'};
 constexpr std::uint32_t kVersion = 2;
 constexpr std::size_t kFrameBytesPerParticle = 7 * sizeof(float) + 1;  ///< version 2: floats and the type
 constexpr std::size_t kFrameHeaderBytes = 4 + 4 + 8 + 8 + 4 + 4 + 4;
+constexpr std::uint64_t kMaxDeflateRatio = 1032;
 
 template <class T>
 void put(std::string& s, T v) {
@@ -121,7 +123,7 @@ ParticleCacheReader::ParticleCacheReader(const std::string& path) : path_(path) 
   const std::uint64_t fileSize = static_cast<std::uint64_t>(in.tellg());
   // Reads `n` bytes at `at` into `out`; false when the file ends first. One frame in memory at a time.
   auto readAt = [&](std::uint64_t at, std::uint64_t n, std::string& out) {
-    if (at + n > fileSize) return false;
+    if (n > fileSize || at > fileSize - n) return false;  // (at + n could wrap around)
     out.resize(n);
     in.seekg(static_cast<std::streamoff>(at));
     in.read(out.data(), static_cast<std::streamsize>(n));
@@ -146,6 +148,11 @@ ParticleCacheReader::ParticleCacheReader(const std::string& path) : path_(path) 
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path, "", std::string("damaged header: ") + e.what());
   }
+  if (header_.dimension != 2 && header_.dimension != 3)
+    throw InputError(path, "",
+                     "damaged header: dimension " + std::to_string(header_.dimension) + ", not 2 or 3");
+  if (!(header_.l0 > 0.0) || !std::isfinite(header_.l0))
+    throw InputError(path, "", "damaged header: l0 " + std::to_string(header_.l0) + ", not a length");
   std::uint64_t at = 16 + jsonBytes;
   if (!readAt(at, particles, text)) throw InputError(path, "", "truncated in its particle types");
   header_.types.resize(particles);
@@ -175,7 +182,10 @@ ParticleCacheReader::ParticleCacheReader(const std::string& path) : path_(path) 
     e.packed = get<std::uint32_t>(frameHead.data() + 28);
     const std::uint32_t check = get<std::uint32_t>(frameHead.data() + 32);
     e.offset = at + kFrameHeaderBytes;
-    if (version_ == 1 ? e.raw != particles * 7 * sizeof(float) : e.raw % kFrameBytesPerParticle != 0) {
+    // zlib packs at most 1032 bytes into one (its longest runs): a frame claiming more is damaged, and
+    // would otherwise have its claimed size allocated when read.
+    if ((version_ == 1 ? e.raw != particles * 7 * sizeof(float) : e.raw % kFrameBytesPerParticle != 0) ||
+        e.raw > kMaxDeflateRatio * std::uint64_t{e.packed} + 64) {
       problem_ = "frame " + std::to_string(k) + " is damaged: wrong size" + where;
       break;
     }
@@ -189,12 +199,17 @@ ParticleCacheReader::ParticleCacheReader(const std::string& path) : path_(path) 
       problem_ = "truncated in frame " + std::to_string(k) + where;
       break;
     }
+    if (e.extra > kMaxDeflateRatio * std::uint64_t{blobBytes} + 64 || (blobBytes == 0) != (e.extra == 0)) {
+      problem_ = "frame " + std::to_string(k) + " is damaged: wrong size of its extra data" + where;
+      break;
+    }
     if (crc(packed, blob) != check) {
       problem_ = "frame " + std::to_string(k) + " is damaged: CRC mismatch" + where;
       break;
     }
-    if (!index_.empty() && !(e.time >= index_.back().time)) {
-      problem_ = "frame " + std::to_string(k) + " is damaged: time goes back" + where;
+    if (!std::isfinite(e.time) || (!index_.empty() && !(e.time >= index_.back().time))) {
+      problem_ = "frame " + std::to_string(k) + " is damaged: its time " +
+                 (std::isfinite(e.time) ? "goes back" : "is not a number") + where;
       break;
     }
     index_.push_back(e);

@@ -2,8 +2,10 @@
 // the frames before the damage still read.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "SimTestSupport.hpp"
 #include "mpscave/sim/Errors.hpp"
@@ -94,6 +96,72 @@ TEST(ParticleCache, TruncatedAndDamagedFilesKeepTheFramesBefore) {
   // Not a cache at all.
   std::ofstream(path + ".txt") << "hello";
   EXPECT_THROW(ParticleCacheReader(path + ".txt"), InputError);
+}
+
+TEST(ParticleCache, DamagedHeadersAndImpossibleSizesAreRefused) {
+  const std::string path = (fs::temp_directory_path() / "mpscave_cache_sizes.mpscache").string();
+  bakeFrames(path, 2);
+  const std::string whole = bytesOf(path);
+  std::uint32_t jsonBytes = 0;
+  std::memcpy(&jsonBytes, whole.data() + 12, 4);
+  const std::string json = whole.substr(16, jsonBytes);
+  // The header's JSON replaced (same layout otherwise): the reader's message for each.
+  auto withHeader = [&](const std::string& key, const std::string& value) {
+    const std::size_t at = json.find("\"" + key + "\":");
+    const std::size_t end = json.find_first_of(",}", at);
+    const std::string edited = json.substr(0, at) + "\"" + key + "\":" + value + json.substr(end);
+    std::string file = whole.substr(0, 12);
+    const auto n = static_cast<std::uint32_t>(edited.size());
+    file.append(reinterpret_cast<const char*>(&n), 4);
+    return file + edited + whole.substr(16 + jsonBytes);
+  };
+  auto refusal = [&](const std::string& bytes) {
+    std::ofstream(path + ".bad", std::ios::binary) << bytes;
+    try {
+      ParticleCacheReader r(path + ".bad");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(read)");
+  };
+  EXPECT_NE(refusal(withHeader("dimension", "5")).find("damaged header: dimension 5"), std::string::npos);
+  EXPECT_NE(refusal(withHeader("l0", "-1")).find("damaged header: l0"), std::string::npos);
+  // A particle count near 2^64 (its byte range would wrap around): truncated, not a huge allocation.
+  EXPECT_NE(refusal(withHeader("particles", "18446744073709551615")).find("truncated in its particle types"),
+            std::string::npos);
+
+  // Frame 0 claiming 2^32 - 29 raw bytes from its few packed ones: refused as read, not allocated.
+  std::size_t particles = 0;
+  {
+    ParticleCacheReader sound(path);
+    particles = sound.header().types.size();
+    ASSERT_EQ(sound.frames(), 2u);
+  }
+  const std::size_t frame0 = 16 + jsonBytes + particles;
+  ASSERT_EQ(whole.substr(frame0, 4), "FRME");
+  std::string big = whole;
+  const std::uint32_t huge = 0xffffffffu / 29 * 29;
+  std::memcpy(big.data() + frame0 + 24, &huge, 4);
+  std::ofstream(path + ".big", std::ios::binary) << big;
+  ParticleCacheReader r(path + ".big");
+  EXPECT_EQ(r.frames(), 0u);
+  EXPECT_NE(r.problem().find("frame 0 is damaged: wrong size"), std::string::npos) << r.problem();
+  // Frame 1's time not a number: frame 0 remains.
+  std::string nan = whole;
+  const double notANumber = std::numeric_limits<double>::quiet_NaN();
+  const std::size_t frame1 = frame0 + 36 + [&] {
+    std::uint32_t packed = 0, blob = 0;
+    std::memcpy(&packed, whole.data() + frame0 + 28, 4);
+    std::memcpy(&blob, whole.data() + frame0 + 36 + packed, 4);
+    return packed + 8 + blob;
+  }();
+  ASSERT_EQ(whole.substr(frame1, 4), "FRME");
+  std::memcpy(nan.data() + frame1 + 8, &notANumber, 8);
+  std::ofstream(path + ".nan", std::ios::binary) << nan;
+  ParticleCacheReader n(path + ".nan");
+  EXPECT_EQ(n.frames(), 1u);
+  EXPECT_NE(n.problem().find("frame 1 is damaged: its time is not a number"), std::string::npos)
+      << n.problem();
 }
 
 TEST(ParticleCache, FramesOfAnInflowSceneKeepTheirCountsAndTypes) {
