@@ -21,6 +21,9 @@ namespace mpscave::render::detail {
 constexpr int kBlockLog2 = 3;
 constexpr int kBlockDim = 1 << kBlockLog2;  // = OpenVDB LeafNode<float, 3>::DIM
 constexpr int kBlockVoxels = kBlockDim * kBlockDim * kBlockDim;
+/// How far from the origin, in voxels along each axis, particles may lie: block keys hold 21 bits an axis
+/// (+-2^20 blocks), less a margin for the particles' reach (at most 64 voxels, SurfaceSettings::validate).
+constexpr double kMaxVoxelCoordinate = double(1 << 20) * kBlockDim - 1024.0;
 
 /// Voxel (i, j, k) of the grid has its centre at (i, j, k) * voxel size, as in OpenVDB index space.
 struct VoxelBlock {

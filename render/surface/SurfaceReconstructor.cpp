@@ -310,6 +310,17 @@ std::optional<Surface> SurfaceReconstructor::reconstruct(const sim::Snapshot& sn
     }
     pts.push_back(planar ? Eigen::Vector3f(p.x(), p.y(), 0.0f) : p);
   }
+  // Positions beyond the rasteriser's reach (block keys, voxel coordinates in int) are bad input too.
+  const double voxel = st.metres(st.voxelSize, snap.l0);
+  const double reach = detail::kMaxVoxelCoordinate * voxel;
+  for (std::size_t k = 0; k < pts.size(); ++k)
+    if (!(pts[k].cast<double>().cwiseAbs().maxCoeff() < reach)) {
+      std::ostringstream msg;
+      msg << "a particle lies at (" << pts[k].transpose() << "), beyond " << reach
+          << " m from the origin, the furthest that voxels of " << voxel
+          << " m reach: the snapshot cannot be meshed at this voxel size";
+      throw SurfaceInputError(msg.str());
+    }
 
   detail::RasterJob job;
   job.points = &pts;

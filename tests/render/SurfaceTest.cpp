@@ -197,6 +197,28 @@ TEST(Surface, NonFiniteParticleIsRejectedByName) {
   EXPECT_TRUE(reconstructor.reconstruct(snap));
 }
 
+TEST(Surface, ParticlesBeyondTheVoxelsReachAreRejected) {
+  // Block keys hold +-2^20 blocks of 8 voxels an axis: at l0 = 0.01 m (voxels of 1 l0) about 84 km.
+  sim::Snapshot snap = latticeBall(0.01, 0.05, Eigen::Vector3d::Zero());
+  SurfaceReconstructor reconstructor;
+  const std::size_t ball = reconstructor.reconstruct(snap)->mesh.indices.size();
+  const sim::Snapshot high = latticeBall(0.01, 0.05, Eigen::Vector3d(0, 0, 1e4));  // 10 km up: meshed
+  for (std::size_t i = 0; i < high.size(); ++i)
+    addParticle(snap, high.positions[i], sim::ParticleType::Fluid);
+  EXPECT_GT(reconstructor.reconstruct(snap)->mesh.indices.size(), ball);
+  for (const Eigen::Vector3f& far : {Eigen::Vector3f(1e6f, 0, 0), Eigen::Vector3f(0, -1e5f, 0)}) {
+    sim::Snapshot s = snap;
+    addParticle(s, far, sim::ParticleType::Fluid);
+    try {
+      reconstructor.reconstruct(s);
+      FAIL() << "expected SurfaceInputError for a particle at " << far.transpose();
+    } catch (const SurfaceInputError& e) {
+      EXPECT_NE(std::string(e.what()).find("cannot be meshed at this voxel size"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(Surface, BadSettingsAreRejected) {
   SurfaceSettings s;
   s.voxelSize = 0.0;

@@ -106,7 +106,7 @@ struct Surface {
   std::int64_t step = 0;
 };
 
-/// Bad particle data (a NaN or infinite position): names the particle and the value.
+/// Bad particle data (a NaN or infinite position, or one too far out for the voxels): names the value.
 class SurfaceInputError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -123,7 +123,8 @@ class SurfaceReconstructor {
 
   /// Returns nullopt when `cancel` became true during the work (checked between and inside the stages),
   /// e.g. because a newer snapshot arrived. An empty snapshot gives an empty mesh.
-  /// Throws SurfaceInputError for non-finite fluid positions, std::invalid_argument for bad settings.
+  /// Throws SurfaceInputError for non-finite fluid positions or ones beyond the voxels' reach (about 8.4
+  /// million voxels from the origin along an axis), std::invalid_argument for bad settings.
   std::optional<Surface> reconstruct(const sim::Snapshot& snapshot,
                                      const std::atomic<bool>* cancel = nullptr);
 
