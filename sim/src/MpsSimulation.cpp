@@ -710,6 +710,13 @@ void MpsSimulation<Dim>::applyOpenBoundaries(StepReport& report) {
           }
     }
   }
+  // checkSize bounds the particles at the start; inflows add more as they run.
+  if (x_.size() > kMaxParticles)
+    fail(kNone, "particle count",
+         "the inflows have brought the particles to " + std::to_string(x_.size()) +
+             ", past the simulator's " + std::to_string(kMaxParticles) +
+             " (its neighbour lists index in 32 bits): add an outflow or end the "
+             "inflows sooner");
 }
 
 template <int Dim>
@@ -1204,12 +1211,16 @@ StepReport MpsSimulation<Dim>::step(double limit) {
   if (limit < std::numeric_limits<double>::infinity())
     dt = limit / std::max(1.0, std::ceil(limit / dt - 1e-6));
   markDriven();
-  // A rebuild for the viscosity because of long moves says the skin is short, as one after the collisions.
-  bool skinShort = scene_.nu > 0 && listForViscosity(report.emitted > 0 || report.removed > 0);
-  predict(dt);
-  sortAndListNeighbours();
-  collide(dt);
-  relistAfterCollisions(dt, skinShort, report);
+  try {
+    // A rebuild for the viscosity because of long moves says the skin is short, as one after the collisions.
+    const bool skinShort = scene_.nu > 0 && listForViscosity(report.emitted > 0 || report.removed > 0);
+    predict(dt);
+    sortAndListNeighbours();
+    collide(dt);
+    relistAfterCollisions(dt, skinShort, report);
+  } catch (const NeighbourListOverflow& e) {  // the state is as the last step left it
+    fail(kNone, "neighbour lists", e.what());
+  }
   computeSourceAndSurface(dt);
   assemble(dt);
   if (scene_.compressibility == 0.0) excludeClustersWithoutDirichlet(report);

@@ -25,7 +25,7 @@ constexpr std::int64_t kDilationWidth = 256;  // neighbouring lines swept togeth
 /// The lists' offsets are 32-bit: more entries than they index must stop the run, not wrap around.
 void checkListEntries(std::uint64_t entries) {
   if (entries > std::numeric_limits<std::uint32_t>::max())
-    throw std::length_error(
+    throw NeighbourListOverflow(
         "neighbour lists: " + std::to_string(entries) +
         " entries, more than their 32-bit offsets index (fewer particles or shorter radii)");
 }

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <stdexcept>
 #include <vector>
 
 #include "mpscave/sim/Particles.hpp"
@@ -17,6 +18,12 @@ struct NeighbourLists {
   NeighbourRange of(std::size_t i) const {
     return {indices.data() + offsets[i], indices.data() + offsets[i + 1]};
   }
+};
+
+/// Lists with more entries than their 32-bit offsets index (thrown by the grid instead of wrapping around).
+class NeighbourListOverflow : public std::length_error {
+ public:
+  using std::length_error::length_error;
 };
 
 /// How buildLists scans the candidates on this processor, for benchmark reports: "eight at a time (AVX2)"
