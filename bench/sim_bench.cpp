@@ -68,7 +68,13 @@ int main(int argc, char** argv) {
                  "Wall models to compare side by side: solved (the scenes' own), mirrored (README, Walls)")
       ->delimiter(',')
       ->check(CLI::IsMember({"solved", "mirrored"}));
+  std::vector<double> reLaplacians;
+  app.add_option("--re-laplacian", reLaplacians,
+                 "Laplacian radii in l0 to compare side by side (default: the scenes' own)")
+      ->delimiter(',')
+      ->check(CLI::Range(1.0, 6.0));
   CLI11_PARSE(app, argc, argv);
+  if (reLaplacians.empty()) reLaplacians.push_back(0.0);  // 0: the scene's
 
   std::vector<Case> cases;
   const std::vector<double> sizes2d =
@@ -80,44 +86,48 @@ int main(int argc, char** argv) {
   if (only != "2d")
     for (double n : sizes3d) cases.push_back({"dam_break_3d.json", 3, n});
 
-  std::printf("%-4s %-11s %-8s %7s %7s %3s %9s %11s %6s |", "dim", "solver", "walls", "fluid", "total", "thr",
-              "ms/step", "Mpart-st/s", "iters");
+  std::printf("%-4s %-11s %-8s %6s %7s %7s %3s %9s %11s %6s |", "dim", "solver", "walls", "re_lap", "fluid",
+              "total", "thr", "ms/step", "Mpart-st/s", "iters");
   for (int p = 0; p < PhaseTimes::Count; ++p) std::printf(" %9.9s", PhaseTimes::name(p));
   std::printf(" | %9s | %8s\n", "sol.setup", "peak MiB");
   for (const Case& c : cases) {
     for (const std::string& solver : solvers)
       for (const std::string& wallModel : walls)
-        for (int threads : threadCounts) {
-          tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
-                                    static_cast<std::size_t>(threads));
-          Scene scene = loadScene(std::string(MPSCAVE_ASSETS) + "/scenes/" + c.scene);
-          scene.l0 = spacingFor(scene, c.fluidTarget);
-          scene.tolerance = tolerance;
-          scene.solver = solverKindFromWord(solver);
-          scene.wallPressure = wallModel == "mirrored" ? WallPressure::Mirrored : WallPressure::Solved;
-          auto sim = Simulation::create(scene);
-          runSimulation(*sim, warmup, {});
-          const PhaseTimes before = sim->phaseTimes();
-          const int measured = c.dimension == 3 ? std::max(10, steps / 4) : steps;
-          long long iterations = 0;
-          const auto start = std::chrono::steady_clock::now();
-          for (int k = 0; k < measured; ++k) iterations += sim->step().solverIterations;
-          const double seconds =
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-          const double fluid = static_cast<double>(sim->particleCount(ParticleType::Fluid));
-          const std::size_t total = sim->particleCount(ParticleType::Fluid) +
-                                    sim->particleCount(ParticleType::Wall) +
-                                    sim->particleCount(ParticleType::Dummy);
-          std::printf("%-4s %-11s %-8s %7.0f %7zu %3d %9.3f %11.3f %6.1f |", c.dimension == 2 ? "2D" : "3D",
-                      solver.c_str(), wallModel.c_str(), fluid, total, threads, 1e3 * seconds / measured,
-                      fluid * measured / seconds / 1e6, static_cast<double>(iterations) / measured);
-          const PhaseTimes& after = sim->phaseTimes();
-          for (int p = 0; p < PhaseTimes::Count; ++p)
-            std::printf(" %9.3f", 1e3 * (after.seconds[p] - before.seconds[p]) / measured);
-          std::printf(" | %9.3f | %8.1f\n",
-                      1e3 * (after.solveSetupSeconds - before.solveSetupSeconds) / measured, peakMemoryMiB());
-          std::fflush(stdout);
-        }
+        for (double reLaplacian : reLaplacians)
+          for (int threads : threadCounts) {
+            tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                                      static_cast<std::size_t>(threads));
+            Scene scene = loadScene(std::string(MPSCAVE_ASSETS) + "/scenes/" + c.scene);
+            scene.l0 = spacingFor(scene, c.fluidTarget);
+            scene.tolerance = tolerance;
+            scene.solver = solverKindFromWord(solver);
+            scene.wallPressure = wallModel == "mirrored" ? WallPressure::Mirrored : WallPressure::Solved;
+            if (reLaplacian > 0.0) scene.reLaplacian = reLaplacian;
+            auto sim = Simulation::create(scene);
+            runSimulation(*sim, warmup, {});
+            const PhaseTimes before = sim->phaseTimes();
+            const int measured = c.dimension == 3 ? std::max(10, steps / 4) : steps;
+            long long iterations = 0;
+            const auto start = std::chrono::steady_clock::now();
+            for (int k = 0; k < measured; ++k) iterations += sim->step().solverIterations;
+            const double seconds =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            const double fluid = static_cast<double>(sim->particleCount(ParticleType::Fluid));
+            const std::size_t total = sim->particleCount(ParticleType::Fluid) +
+                                      sim->particleCount(ParticleType::Wall) +
+                                      sim->particleCount(ParticleType::Dummy);
+            std::printf("%-4s %-11s %-8s %6.2f %7.0f %7zu %3d %9.3f %11.3f %6.1f |",
+                        c.dimension == 2 ? "2D" : "3D", solver.c_str(), wallModel.c_str(), scene.reLaplacian,
+                        fluid, total, threads, 1e3 * seconds / measured, fluid * measured / seconds / 1e6,
+                        static_cast<double>(iterations) / measured);
+            const PhaseTimes& after = sim->phaseTimes();
+            for (int p = 0; p < PhaseTimes::Count; ++p)
+              std::printf(" %9.3f", 1e3 * (after.seconds[p] - before.seconds[p]) / measured);
+            std::printf(" | %9.3f | %8.1f\n",
+                        1e3 * (after.solveSetupSeconds - before.solveSetupSeconds) / measured,
+                        peakMemoryMiB());
+            std::fflush(stdout);
+          }
   }
   std::printf(
       "(ms per phase per step; sol.setup: the part of the solve spent setting up its preconditioner and\n"
