@@ -209,7 +209,7 @@ ParticleCacheReader::ParticleCacheReader(const std::string& path) : path_(path) 
     }
     if (!std::isfinite(e.time) || (!index_.empty() && !(e.time >= index_.back().time))) {
       problem_ = "frame " + std::to_string(k) + " is damaged: its time " +
-                 (std::isfinite(e.time) ? "goes back" : "is not a number") + where;
+                 (std::isfinite(e.time) ? "goes back" : "is not finite") + where;
       break;
     }
     index_.push_back(e);

@@ -160,7 +160,7 @@ TEST(ParticleCache, DamagedHeadersAndImpossibleSizesAreRefused) {
   std::ofstream(path + ".nan", std::ios::binary) << nan;
   ParticleCacheReader n(path + ".nan");
   EXPECT_EQ(n.frames(), 1u);
-  EXPECT_NE(n.problem().find("frame 1 is damaged: its time is not a number"), std::string::npos)
+  EXPECT_NE(n.problem().find("frame 1 is damaged: its time is not finite"), std::string::npos)
       << n.problem();
 }
 
