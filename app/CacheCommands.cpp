@@ -109,7 +109,7 @@ class CacheFrames final : public WaterFrames {
     const sim::CacheFrame f = reader_.read(k);
     if (!f.extra.empty()) return decodeMesh(f.extra, path_, k);
     if (!reconstructor_) reconstructor_ = std::make_unique<render::SurfaceReconstructor>(surfaceSettingsFor(section_));
-    return reconstructor_->reconstruct(f.snapshot)->mesh;
+    return reconstructFrom(*reconstructor_, f.snapshot, path_ + ", frame " + std::to_string(k)).mesh;
   }
 
  private:

@@ -70,7 +70,8 @@ Content loadContent(const RenderOptions& o) {
     c.planar = c.snapshot->dimension == 2;
     if (o.particles.empty()) {
       const render::SurfaceSettings s = c.scene ? surfaceSettingsFor(c.scene->waterSurface) : render::SurfaceSettings{};
-      c.water = render::SurfaceReconstructor(s).reconstruct(*c.snapshot)->mesh;
+      render::SurfaceReconstructor reconstructor(s);
+      c.water = reconstructFrom(reconstructor, *c.snapshot, o.snapshot).mesh;
     }
   }
   if (!o.up.empty()) c.planar = o.up == "y";  // y up: the 2D slabs' convention

@@ -28,6 +28,15 @@ render::SurfaceSettings surfaceSettingsFor(const sim::WaterSurface& w) {
   return s;
 }
 
+render::Surface reconstructFrom(render::SurfaceReconstructor& reconstructor, const sim::Snapshot& snapshot,
+                                const std::string& source) {
+  try {
+    return *reconstructor.reconstruct(snapshot);
+  } catch (const render::SurfaceInputError& e) {
+    throw render::SurfaceInputError(source + ": " + e.what());
+  }
+}
+
 int runSurfaceCommand(const SurfaceOptions& o) {
   if (!render::isMeshFileName(o.out))
     throw std::invalid_argument("--out " + o.out + ": expected a .ply or .obj file name");
@@ -46,7 +55,7 @@ int runSurfaceCommand(const SurfaceOptions& o) {
   if (o.smoothingPasses) s.smoothingPasses = *o.smoothingPasses;
 
   render::SurfaceReconstructor reconstructor(s);
-  const render::Surface surface = *reconstructor.reconstruct(snapshot);
+  const render::Surface surface = reconstructFrom(reconstructor, snapshot, o.snapshot);
   render::writeMesh(surface.mesh, o.out);
   if (!o.vdb.empty()) surface.levelSet->writeVdb(o.vdb);
   if (!o.quiet)

@@ -13,6 +13,11 @@ namespace mpscave::app {
 /// The scene file's /water_surface section as reconstruction settings (unset lengths: the method's defaults).
 render::SurfaceSettings surfaceSettingsFor(const sim::WaterSurface& section);
 
+/// reconstructor.reconstruct(snapshot) (never cancelled), its SurfaceInputError naming `source`: the file
+/// the snapshot came from, and the frame.
+render::Surface reconstructFrom(render::SurfaceReconstructor& reconstructor, const sim::Snapshot& snapshot,
+                                const std::string& source);
+
 struct SurfaceOptions {
   std::string snapshot;  ///< .vtu written by `mpscave simulate`
   std::string out;       ///< .ply or .obj

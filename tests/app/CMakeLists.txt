@@ -1,7 +1,7 @@
 # Tests of the mpscave binary: exit codes, messages, output files.
 add_executable(mpscave_app_tests SimulateCommandTest.cpp)
 target_include_directories(mpscave_app_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
-target_link_libraries(mpscave_app_tests PRIVATE mpscave_warnings GTest::gtest_main)
+target_link_libraries(mpscave_app_tests PRIVATE mpscave_sim mpscave_warnings GTest::gtest_main)  # sim: test snapshots
 target_compile_definitions(mpscave_app_tests PRIVATE MPSCAVE_BINARY="$<TARGET_FILE:mpscave>"
                                                      MPSCAVE_ASSETS="${MPSCAVE_ASSETS}")
 add_dependencies(mpscave_app_tests mpscave)

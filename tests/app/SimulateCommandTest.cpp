@@ -7,10 +7,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <regex>
 #include <sstream>
 
 #include "RunBinary.hpp"
+#include "mpscave/sim/ParticleOutput.hpp"
 
 namespace fs = std::filesystem;
 
@@ -200,6 +202,18 @@ TEST_F(SimulateCommand, SurfaceMeshesForEveryOutputAndFromASnapshot) {
       << "<VTKFile type=\"UnstructuredGrid\" header_type=\"UInt32\"><Piece NumberOfPoints=\"3\">";
   bad = run("surface " + (dir_ / "broken.vtu").string() + " --out " + (dir_ / "x.ply").string());
   EXPECT_EQ(bad.code, 2) << bad.output;
+  // A fluid particle beyond the voxels' reach (or not finite): the message names the snapshot file.
+  for (const float far : {1e9f, std::numeric_limits<float>::infinity()}) {
+    mpscave::sim::Snapshot snap = mpscave::sim::readVtu(vtu);
+    std::size_t fluid = 0;
+    while (snap.types.at(fluid) != mpscave::sim::ParticleType::Fluid) ++fluid;
+    snap.positions[fluid].x() = far;
+    mpscave::sim::writeFileAtomically((dir_ / "far.vtu").string(), mpscave::sim::toVtu(snap));
+    bad = run("surface " + (dir_ / "far.vtu").string() + " --out " + (dir_ / "x.ply").string());
+    EXPECT_EQ(bad.code, 2) << bad.output;
+    EXPECT_NE(bad.output.find("far.vtu: "), std::string::npos) << bad.output;
+    EXPECT_NE(bad.output.find("cannot be meshed"), std::string::npos) << bad.output;
+  }
   EXPECT_FALSE(fs::exists(dir_ / "x.ply"));
 }
 
