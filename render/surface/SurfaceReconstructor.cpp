@@ -296,7 +296,10 @@ std::optional<Surface> SurfaceReconstructor::reconstruct(const sim::Snapshot& sn
         "surface settings: the openvdb rasteriser reads 3D snapshots only; 2D slabs use blocks");
   auto cancelled = [cancel] { return cancel && cancel->load(std::memory_order_relaxed); };
 
-  // Fluid particles only; a position that is not finite is bad input, named.
+  // Fluid particles only; a position that is not finite, or beyond the rasteriser's reach (block keys,
+  // voxel coordinates in int), is bad input, named.
+  const double voxel = st.metres(st.voxelSize, snap.l0);
+  const double reach = detail::kMaxVoxelCoordinate * voxel;
   auto& pts = buffers_->points;
   pts.clear();
   for (std::size_t i = 0; i < snap.size(); ++i) {
@@ -308,25 +311,22 @@ std::optional<Surface> SurfaceReconstructor::reconstruct(const sim::Snapshot& sn
           << "): the snapshot cannot be meshed";
       throw SurfaceInputError(msg.str());
     }
-    pts.push_back(planar ? Eigen::Vector3f(p.x(), p.y(), 0.0f) : p);
-  }
-  // Positions beyond the rasteriser's reach (block keys, voxel coordinates in int) are bad input too.
-  const double voxel = st.metres(st.voxelSize, snap.l0);
-  const double reach = detail::kMaxVoxelCoordinate * voxel;
-  for (std::size_t k = 0; k < pts.size(); ++k)
-    if (!(pts[k].cast<double>().cwiseAbs().maxCoeff() < reach)) {
+    const Eigen::Vector3f q = planar ? Eigen::Vector3f(p.x(), p.y(), 0.0f) : p;
+    if (!(q.cast<double>().cwiseAbs().maxCoeff() < reach)) {
       std::ostringstream msg;
-      msg << "a particle lies at (" << pts[k].transpose() << "), beyond " << reach
+      msg << "a particle lies at (" << q.transpose() << "), beyond " << reach
           << " m from the origin, the furthest that voxels of " << voxel
           << " m reach: the snapshot cannot be meshed at this voxel size";
       throw SurfaceInputError(msg.str());
     }
+    pts.push_back(q);
+  }
 
   detail::RasterJob job;
   job.points = &pts;
   job.planar = planar;
   job.method = st.method;
-  job.voxel = static_cast<float>(st.metres(st.voxelSize, snap.l0));
+  job.voxel = static_cast<float>(voxel);
   job.radius = static_cast<float>(st.metres(st.particleRadius, snap.l0));
   job.searchRadius = static_cast<float>(st.metres(st.searchRadius, snap.l0));
   job.band = static_cast<float>(st.halfWidth * static_cast<double>(job.voxel));

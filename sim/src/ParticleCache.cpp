@@ -19,7 +19,12 @@ constexpr char kFrameTag[4] = {'F', 'R', 'M', 'E'};
 constexpr std::uint32_t kVersion = 2;
 constexpr std::size_t kFrameBytesPerParticle = 7 * sizeof(float) + 1;  ///< version 2: floats and the type
 constexpr std::size_t kFrameHeaderBytes = 4 + 4 + 8 + 8 + 4 + 4 + 4;
-constexpr std::uint64_t kMaxDeflateRatio = 1032;
+
+/// Whether zlib can pack `raw` bytes into `packed` ones: at most 1032 into one (its longest runs), and a
+/// stream's header and checksum. A frame claiming more is damaged (and its claim would be allocated).
+bool packable(std::uint64_t raw, std::uint64_t packed) {
+  return raw <= 1032 * packed + 64;
+}
 
 template <class T>
 void put(std::string& s, T v) {
@@ -182,10 +187,8 @@ ParticleCacheReader::ParticleCacheReader(const std::string& path) : path_(path) 
     e.packed = get<std::uint32_t>(frameHead.data() + 28);
     const std::uint32_t check = get<std::uint32_t>(frameHead.data() + 32);
     e.offset = at + kFrameHeaderBytes;
-    // zlib packs at most 1032 bytes into one (its longest runs): a frame claiming more is damaged, and
-    // would otherwise have its claimed size allocated when read.
     if ((version_ == 1 ? e.raw != particles * 7 * sizeof(float) : e.raw % kFrameBytesPerParticle != 0) ||
-        e.raw > kMaxDeflateRatio * std::uint64_t{e.packed} + 64) {
+        !packable(e.raw, e.packed)) {
       problem_ = "frame " + std::to_string(k) + " is damaged: wrong size" + where;
       break;
     }
@@ -199,7 +202,7 @@ ParticleCacheReader::ParticleCacheReader(const std::string& path) : path_(path) 
       problem_ = "truncated in frame " + std::to_string(k) + where;
       break;
     }
-    if (e.extra > kMaxDeflateRatio * std::uint64_t{blobBytes} + 64 || (blobBytes == 0) != (e.extra == 0)) {
+    if (!packable(e.extra, blobBytes) || (blobBytes == 0) != (e.extra == 0)) {
       problem_ = "frame " + std::to_string(k) + " is damaged: wrong size of its extra data" + where;
       break;
     }

@@ -62,8 +62,10 @@ std::string mend(const std::string& in, bool pack, bool keepClaimedSizes) {
     std::string blob = in.substr(blobAt, blobBytes);
     at = blobAt + blobBytes;
     if (pack) {
-      if (!keepClaimedSizes) setU32(head, 24, static_cast<std::uint32_t>(packed.size()));
-      if (!keepClaimedSizes) setU32(tail, 4, static_cast<std::uint32_t>(blob.size()));
+      if (!keepClaimedSizes) {
+        setU32(head, 24, static_cast<std::uint32_t>(packed.size()));
+        setU32(tail, 4, static_cast<std::uint32_t>(blob.size()));
+      }
       packed = deflated(packed);
       if (!blob.empty()) blob = deflated(blob);
     }
