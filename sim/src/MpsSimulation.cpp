@@ -223,6 +223,7 @@ class MpsSimulation final : public Simulation {
   /// The lists made good again after the collisions moved particles (see the definition).
   void relistAfterCollisions(double dt, bool skinShort, StepReport& report);
   void computeSourceAndSurface(double dt);
+  void joinCandidatesToSeeds();
   void assemble(double dt);
   /// Sets P = 0 for the unknowns that no Dirichlet particle reaches (after assemble).
   void excludeClustersWithoutDirichlet(StepReport& report);
@@ -362,6 +363,10 @@ class MpsSimulation final : public Simulation {
   std::vector<std::uint32_t> pairCount_, laplacianPairCount_;
   enum class Role : std::uint8_t { Unknown, Dirichlet, Excluded };
   std::vector<Role> role_;  // in this step's pressure system
+  // Free-surface candidates above seed_beta n0 (joinCandidatesToSeeds), and those found joined to a seed.
+  static constexpr std::uint8_t kNotCandidate = 0, kCandidate = 1, kJoined = 2;
+  std::vector<std::uint8_t> candidate_;
+  std::vector<std::uint32_t> joined_;
   std::vector<int> row_;    // unknown index, or -1
   std::vector<std::uint32_t> rowParticle_;
   std::vector<std::uint8_t> touchesDirichlet_;  // per row: a Dirichlet particle in Laplacian reach
@@ -897,8 +902,10 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
   const double relaxation = scene_.relaxation;
   const double beta = scene_.surfaceBeta, offsetLimit = scene_.surfaceCentroidOffset * l0_;
   const bool needDivergence = scene_.source != PressureSource::Density;
+  const double seedBeta = scene_.surfaceSeedBeta;
   preparePairs();
   role_.resize(n);
+  candidate_.assign(n, kNotCandidate);
   parallelFor(n, [&](std::size_t i) {
     role_[i] = Role::Excluded;
     if (type_[i] == ParticleType::Dummy || (mirroredWalls() && type_[i] == ParticleType::Wall)) {
@@ -920,10 +927,14 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
       return;
     }
     n_[i] = Ops::numberDensity(type_, nb);
-    // Free surface: low number density, confirmed for fluid by a one-sided neighbourhood (docs/method.md
-    // section 4). Wall particles sit on a lattice: their number density alone is reliable.
-    surface_[i] = n_[i] < beta * n0 &&
-                  (type_[i] != ParticleType::Fluid || Ops::centroidOffset(type_, nb).norm() > offsetLimit);
+    // Free surface (docs/method.md section 4): a candidate has a low number density, confirmed for fluid
+    // by a one-sided neighbourhood (wall particles sit on a lattice: their number density alone is
+    // reliable). Below seed_beta n0 a candidate is surface at once; above it, only if joined to such a
+    // seed through candidates (joinCandidatesToSeeds).
+    const bool candidate = n_[i] < beta * n0 && (type_[i] != ParticleType::Fluid ||
+                                                 Ops::centroidOffset(type_, nb).norm() > offsetLimit);
+    surface_[i] = candidate && n_[i] < seedBeta * n0;
+    candidate_[i] = candidate && !surface_[i] ? kCandidate : kNotCandidate;
     // Role in the pressure system. Surface particles are Dirichlet (P = 0; this includes wall particles
     // above the water line). Wall particles with no fluid within the Laplacian radius take no part, like
     // dummies: they touch no fluid operator.
@@ -954,6 +965,40 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
         break;
     }
   });
+  joinCandidatesToSeeds();
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::joinCandidatesToSeeds() {
+  // The free surface's particles are candidates in an unbroken chain, most of them seeds (n < seed_beta
+  // n0): in 2D still water at l0 = 0.005 to 0.0125, 67-73 % of the top layer's candidates lie below 0.85
+  // n0. A gap inside the water makes candidates too, one to four particles beside it with n from 0.94 to
+  // 0.97 n0, joined to no seed; taken as surface (P = 0), each pulled the whole column's pressure down to
+  // 24-60 % of rho0 g H for a step (2D still water at the Laplacian radius 2.1 l0). Here they stay in the
+  // system, whose source closes the gap. First the candidates next to a seed, in parallel; then,
+  // serially, the candidates joined to those (few: most candidates are seeds).
+  const std::size_t n = x_.size();
+  parallelFor(n, [&](std::size_t i) {
+    if (candidate_[i] != kCandidate) return;
+    for (const auto& q : pairs(i))
+      if (surface_[q.j]) {
+        candidate_[i] = kJoined;
+        return;
+      }
+  });
+  joined_.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (candidate_[i] == kJoined) joined_.push_back(static_cast<std::uint32_t>(i));
+  for (std::size_t k = 0; k < joined_.size(); ++k) {
+    const std::uint32_t i = joined_[k];
+    surface_[i] = 1;
+    role_[i] = Role::Dirichlet;
+    for (const auto& q : pairs(i))
+      if (candidate_[q.j] == kCandidate) {
+        candidate_[q.j] = kJoined;
+        joined_.push_back(q.j);
+      }
+  }
 }
 
 template <int Dim>

@@ -179,9 +179,15 @@ const std::vector<Section>& schema() {
            {"re_laplacian", Kind::Number, "l0", "3.1", "Laplacian (viscosity and pressure).", 1, 5},
        }},
       {"/surface",
-       "Free-surface detection: n* < beta n0 and neighbour centroid offset above the threshold.",
+       "Free-surface detection: a candidate has n* < beta n0 and (fluid) a neighbour-centroid offset above "
+       "the threshold; it is surface if n* < seed_beta n0 or if a chain of candidates joins it to such a "
+       "one (a gap inside the water, whose candidates are joined to none, is not a free surface).",
        {
            {"beta", Kind::Number, "", "0.97", "Number-density threshold.", 0.5, 1},
+           {"seed_beta", Kind::Number, "", "0.9",
+            "Number-density threshold of a candidate that is surface by itself (at most beta; beta: every "
+            "candidate is).",
+            0.5, 1},
            {"centroid_offset", Kind::Number, "l0", "0.2", "Neighbour-centroid offset threshold.", 0, 2},
        }},
       {"/viewer",
@@ -607,6 +613,13 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
   {
     const SectionReader r(root.value("surface", emptyObject()), "/surface", section("/surface"), file, dim);
     s.surfaceBeta = r.number("beta");
+    s.surfaceSeedBeta = r.number("seed_beta");
+    if (s.surfaceSeedBeta > s.surfaceBeta) {
+      std::ostringstream m;
+      m << "value " << s.surfaceSeedBeta << " out of range; expected <= beta (" << s.surfaceBeta
+        << "): a seed is a candidate";
+      throw InputError(file, r.at("seed_beta"), m.str());
+    }
     s.surfaceCentroidOffset = r.number("centroid_offset");
   }
   {

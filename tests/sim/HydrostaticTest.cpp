@@ -93,6 +93,72 @@ TEST(Hydrostatic, PressureAndSurfaceSettleToTheExactSolution) {
 
 namespace {
 
+/// Over the still-water scene's run from 0.3 s on, at the Laplacian radius 2.1 l0 (where gaps inside the
+/// water show: a smaller stencil holds the particles less evenly) and with `seedBeta`, at every step: the
+/// fluid particles
+/// flagged surface more than 3 l0 below the water line, summed, and the worst lower-half RMS pressure error
+/// (of rho0 g H).
+struct DeepSurface {
+  long flagged = 0;
+  double worstRms = 0.0;
+};
+
+DeepSurface deepSurfaceParticles(double seedBeta) {
+  Scene scene = test::shippedScene("hydrostatic_2d.json");
+  scene.surfaceSeedBeta = seedBeta;
+  scene.reLaplacian = 2.1;
+  const double l0 = scene.l0, rhoGH = scene.rho0 * -scene.gravity[1] * 0.5;
+  const double depth = scene.fluid.at(0).box.max[1] - scene.fluid.at(0).box.min[1];
+  auto sim = Simulation::create(scene);
+  DeepSurface r;
+  RunCallbacks callbacks;
+  callbacks.onStep = [&](const StepReport&, const Simulation& current) {
+    if (current.time() < 0.3) return;
+    const Snapshot s = current.snapshot();
+    const auto& surface = s.fields.at("surface");
+    const auto& p = s.fields.at("pressure");
+    double squared = 0.0;
+    int lower = 0;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (s.types[i] != ParticleType::Fluid) continue;
+      const double z = s.positions[i][1];
+      if (surface[i] > 0.5f && z < depth - 3.0 * l0) ++r.flagged;
+      if (z < 0.5 * depth) {
+        squared += std::pow((p[i] - rhoGH / 0.5 * (depth - z)) / (2.0 * rhoGH), 2);
+        ++lower;
+      }
+    }
+    r.worstRms = std::max(r.worstRms, std::sqrt(squared / lower));
+  };
+  runSimulation(*sim, 1.0, callbacks);
+  return r;
+}
+
+}  // namespace
+
+// A gap inside the water makes free-surface candidates (n < beta n0 with a one-sided neighbourhood): one
+// or a few particles beside it, with n from 0.94 to 0.97 n0. Joined to no seed (n < seed_beta n0) through
+// other candidates, they stay in the pressure system. With every candidate taken as surface (seed_beta =
+// beta, the one-threshold test) they took P = 0 and pulled the column's pressure down for a step
+// (measured at the Laplacian radius 2.1 l0: a worst snapshot of 43.5 % RMS).
+TEST(Hydrostatic, GapsInsideTheWaterAreNotFreeSurface) {
+  const Scene scene = test::shippedScene("hydrostatic_2d.json");
+  const DeepSurface joined = deepSurfaceParticles(scene.surfaceSeedBeta);
+  const DeepSurface every = deepSurfaceParticles(scene.surfaceBeta);
+  std::printf(
+      "deep particles flagged surface over the steps from 0.3 to 1 s: %ld (seed_beta %.2f), %ld "
+      "(seed_beta = beta); worst RMS %.1f %%, %.1f %%\n",
+      joined.flagged, scene.surfaceSeedBeta, every.flagged, 100 * joined.worstRms, 100 * every.worstRms);
+  EXPECT_EQ(joined.flagged, 0);
+  EXPECT_GT(every.flagged, 0)
+      << "no gap inside the water made a candidate: this test no longer tests the rule";
+  // Every step from 0.3 s on, the settling included, is judged here (the still-water test judges its 31
+  // snapshots after 0.5 s against 5 %): the false surface particles make the worst of them.
+  EXPECT_LT(joined.worstRms, 0.5 * every.worstRms);
+}
+
+namespace {
+
 /// Mean pressure of the bottom fluid layer (z < l0) from 0.5 s on, the fluid particles past the first
 /// wall layer at any output, the deepest one past the walls' surface, and whether the run completed: still
 /// water 0.5 m deep in a 1.5 x 1.5 m tank at the room scenes' resolution (l0 = 0.1 m, Laplacian radius 2.1

@@ -91,6 +91,14 @@ TEST(Scene, OutOfRange) {
   EXPECT_NE(message.find("out of range"), std::string::npos);
   EXPECT_EQ(errorOf(edited("\"dimension\": 2", "\"dimension\": 4")).first, "/dimension");
   EXPECT_EQ(errorOf(edited("\"version\": 1", "\"version\": 7")).first, "/version");
+  // A seed is a candidate: seed_beta above beta is refused, equal to it is the one-threshold test.
+  const auto [seedPointer, seedMessage] =
+      errorOf(edited("\"time\"", "\"surface\": {\"beta\": 0.9, \"seed_beta\": 0.95}, \"time\""));
+  EXPECT_EQ(seedPointer, "/surface/seed_beta");
+  EXPECT_NE(seedMessage.find("<= beta (0.9)"), std::string::npos) << seedMessage;
+  EXPECT_DOUBLE_EQ(parseScene(edited("\"time\"", "\"surface\": {\"seed_beta\": 0.97}, \"time\""), "ok.json")
+                       .surfaceSeedBeta,
+                   0.97);
 }
 
 TEST(Scene, VectorOfWrongLength) {

@@ -125,6 +125,7 @@ struct Scene {
   double reGradient = 2.1;
   double reLaplacian = 3.1;
   double surfaceBeta = 0.97;
+  double surfaceSeedBeta = 0.9;  ///< below it a candidate is surface at once; above, only joined to one
   double surfaceCentroidOffset = 0.2;
   double collisionDistance = 0.5;
   double restitution = 0.2;
