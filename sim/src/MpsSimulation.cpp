@@ -256,6 +256,11 @@ class MpsSimulation final : public Simulation {
   /// p_, with mirrored walls given the pressure their fluid neighbours see at them.
   std::vector<double> pressureForOutput() const;
   void checkState() const;
+  /// Stops the run, the state as the last step left it, when a fluid particle's moved position U* is not
+  /// finite or lies beyond the neighbour grid (the domain and its margin): binning it would index outside
+  /// the grid. A step too large for the flow gets there (a fixed step of 4 ms in the 2D dam break: 124 m/s
+  /// at t = 0.13 s). `stage` says what moved it.
+  void checkMoved(const char* stage) const;
   /// A fluid particle closer to a mesh's surface than the solid margin (a thin, fast sheet can pass
   /// between wall particles, which only repel through pressure and collision) is put back on the margin
   /// and loses its velocity into the solid.
@@ -1203,6 +1208,21 @@ void MpsSimulation<Dim>::checkState() const {
 }
 
 template <int Dim>
+void MpsSimulation<Dim>::checkMoved(const char* stage) const {
+  const std::size_t i = firstWhere(xStar_.size(), [&](std::size_t k) {
+    return type_[k] == ParticleType::Fluid && !(xStar_[k].allFinite() && grid_->contains(xStar_[k]));
+  });
+  if (i == xStar_.size()) return;
+  if (!xStar_[i].allFinite())
+    fail(i, "position", std::string("not finite after the ") + stage + " (the step blew up)");
+  std::ostringstream s;
+  s << "left the domain in the " << stage << ", at " << xStar_[i].transpose() << " (domain "
+    << domainMin_.transpose() << " to " << domainMax_.transpose() << "); speed " << vStar_[i].norm()
+    << " m/s";
+  fail(i, "position", s.str());
+}
+
+template <int Dim>
 void MpsSimulation<Dim>::relistAfterCollisions(double dt, bool skinShort, StepReport& report) {
   // The lists hold the pairs within listRadius_ at U* before the collisions, which moved each particle by
   // dt |dv|: a pair's distance changed by at most the sum of its two moves, so every pair now within
@@ -1260,8 +1280,10 @@ StepReport MpsSimulation<Dim>::step(double limit) {
     // A rebuild for the viscosity because of long moves says the skin is short, as one after the collisions.
     const bool skinShort = scene_.nu > 0 && listForViscosity(report.emitted > 0 || report.removed > 0);
     predict(dt);
+    checkMoved("prediction");
     sortAndListNeighbours();
     collide(dt);
+    checkMoved("collisions");
     relistAfterCollisions(dt, skinShort, report);
   } catch (const NeighbourListOverflow& e) {  // the state is as the last step left it
     fail(kNone, "neighbour lists", e.what());

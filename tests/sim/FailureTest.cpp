@@ -52,3 +52,30 @@ TEST(Failure, ParticleLeavingTheDomain) {
     EXPECT_NE(std::string(f.what()).find("left the domain"), std::string::npos);
   }
 }
+
+// A step so large that a particle's predicted position U* = U + dt V* lies beyond the neighbour grid (the
+// domain and its margin) stops before the grid bins it (binning it read and wrote outside the grid's
+// arrays: the 2D dam break at a fixed 4 ms step, under AddressSanitizer). The last good state is kept.
+TEST(Failure, PredictionBeyondTheGridStopsBeforeTheListing) {
+  Scene scene = parseScene(R"({
+    "format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02,
+    "time": {"end": 1.0, "step": "fixed", "dt": 0.01},
+    "fluid": [{"min": [0, 0], "max": [0.1, 0.1], "velocity": [100, 0]}],
+    "domain": {"min": [-0.1, -0.1], "max": [0.3, 0.3]}
+  })",
+                           "far.json");
+  scene.gravity.setZero();
+  auto sim = Simulation::create(scene);
+  const Snapshot before = sim->snapshot();
+  try {
+    sim->step();
+    FAIL() << "a prediction 1 m beyond a 0.4 m domain should have stopped the step";
+  } catch (const SimulationFailure& f) {
+    EXPECT_EQ(f.step(), 1);
+    EXPECT_EQ(f.quantity(), "position");
+    EXPECT_NE(f.particle(), SimulationFailure::kNoParticle);
+    EXPECT_NE(std::string(f.what()).find("left the domain in the prediction"), std::string::npos) << f.what();
+  }
+  EXPECT_EQ(sim->stepCount(), 0);
+  EXPECT_EQ(sim->snapshot().positions, before.positions);
+}
