@@ -17,8 +17,9 @@ namespace {
 
 constexpr double kNoiseThreshold = 0.05;  // the study's "noisy" line for still tanks, of rho0 g H
 
-ProbeStats stillTank(double l0, PressureSource source, DensityEstimate density) {
+ProbeStats stillTank(double l0, PressureSource source, DensityEstimate density, bool oneThreshold = false) {
   Scene scene = test::shippedScene("hydrostatic_2d.json");
+  if (oneThreshold) scene.surfaceSeedBeta = scene.surfaceBeta;  // every surface candidate is surface
   scene.l0 = l0;
   scene.source = source;
   scene.densityEstimate = density;
@@ -66,15 +67,30 @@ TEST(StudyGuard, DensitySourceIsAsQuietAsTheDerivedSourceAtRest) {
                             "conclusion (docs/accuracy.md) has changed";
 }
 
-TEST(StudyGuard, DeformationDivergenceAndMixedStayNoisierAtRest) {
-  // Study at l0 = 0.02: derived 5.7 %, deformation 25 %, divergence 17 %, mixed 13 % of rho0 g H.
-  const double derived = stillTank(0.02, PressureSource::Derived, DensityEstimate::NumberDensity).noise;
-  const double deformation = stillTank(0.02, PressureSource::Derived, DensityEstimate::Deformation).noise;
-  const double divergence = stillTank(0.02, PressureSource::Divergence, DensityEstimate::NumberDensity).noise;
-  const double mixed = stillTank(0.02, PressureSource::Mixed, DensityEstimate::NumberDensity).noise;
-  std::printf("noise at rest, l0 = 0.02: derived %.1f %%, deformation %.1f %%, divergence %.1f %%, mixed %.1f %%\n",
-              100 * derived, 100 * deformation, 100 * divergence, 100 * mixed);
-  EXPECT_GT(deformation, 2.0 * derived) << "the deformation estimate is no longer the noisier: docs/accuracy.md changed";
-  EXPECT_GT(divergence, 2.0 * derived) << "the divergence source is no longer the noisier: docs/accuracy.md changed";
-  EXPECT_GT(mixed, 1.5 * derived) << "the mixed source is no longer the noisier: docs/accuracy.md changed";
+TEST(StudyGuard, EveryMethodIsQuietAtRestOnceGapsInsideTheWaterAreNotSurface) {
+  // Study (docs/accuracy.md, 2026-12-15) at l0 = 0.0125: derived 2.4 %, deformation 1.1 %, divergence 0.6 %,
+  // mixed 0.4 % of rho0 g H. Before free-surface candidates had to be joined to a seed (/surface/seed_beta),
+  // the deformation estimate and the divergence and mixed sources were noisy at rest (13-30 %): their
+  // noise was false surface particles inside the water, not the pressure equation. The one-threshold test
+  // (seed_beta = beta) brings it back, which is what this test would see if the rule were lost.
+  const double l0 = 0.0125;
+  const double derived = stillTank(l0, PressureSource::Derived, DensityEstimate::NumberDensity).noise;
+  const double deformation = stillTank(l0, PressureSource::Derived, DensityEstimate::Deformation).noise;
+  const double divergence = stillTank(l0, PressureSource::Divergence, DensityEstimate::NumberDensity).noise;
+  const double mixed = stillTank(l0, PressureSource::Mixed, DensityEstimate::NumberDensity).noise;
+  const double oneThreshold =
+      stillTank(l0, PressureSource::Divergence, DensityEstimate::NumberDensity, /*oneThreshold=*/true).noise;
+  std::printf(
+      "noise at rest, l0 = %.4f: derived %.1f %%, deformation %.1f %%, divergence %.1f %%, mixed %.1f %%; "
+      "divergence with the one-threshold surface test %.1f %%\n",
+      l0, 100 * derived, 100 * deformation, 100 * divergence, 100 * mixed, 100 * oneThreshold);
+  EXPECT_LT(derived, kNoiseThreshold);
+  EXPECT_LT(deformation, kNoiseThreshold)
+      << "the deformation estimate became noisy at rest: docs/accuracy.md changed";
+  EXPECT_LT(divergence, kNoiseThreshold)
+      << "the divergence source became noisy at rest: docs/accuracy.md changed";
+  EXPECT_LT(mixed, kNoiseThreshold) << "the mixed source became noisy at rest: docs/accuracy.md changed";
+  EXPECT_GT(oneThreshold, 2.0 * divergence)
+      << "the one-threshold surface test no longer makes the divergence source noisy: the reason given in "
+         "docs/accuracy.md changed";
 }
