@@ -93,11 +93,9 @@ TEST(Hydrostatic, PressureAndSurfaceSettleToTheExactSolution) {
 
 namespace {
 
-/// Over the still-water scene's run from 0.3 s on, at the Laplacian radius 2.1 l0 (where gaps inside the
-/// water show: a smaller stencil holds the particles less evenly) and with `seedBeta`, at every step: the
-/// fluid particles
-/// flagged surface more than 3 l0 below the water line, summed, and the worst lower-half RMS pressure error
-/// (of rho0 g H).
+/// Over the still-water scene's run from 0.3 to 1 s at the Laplacian radius 2.1 l0 (the scene's; set here
+/// so that the test keeps its subject), with `seedBeta`, at every step: the fluid particles flagged surface
+/// more than 3 l0 below the water line, summed, and the worst lower-half RMS pressure error (of rho0 g H).
 struct DeepSurface {
   long flagged = 0;
   double worstRms = 0.0;
@@ -107,8 +105,9 @@ DeepSurface deepSurfaceParticles(double seedBeta) {
   Scene scene = test::shippedScene("hydrostatic_2d.json");
   scene.surfaceSeedBeta = seedBeta;
   scene.reLaplacian = 2.1;
-  const double l0 = scene.l0, rhoGH = scene.rho0 * -scene.gravity[1] * 0.5;
-  const double depth = scene.fluid.at(0).box.max[1] - scene.fluid.at(0).box.min[1];
+  const double l0 = scene.l0, rhoG = scene.rho0 * -scene.gravity[1];
+  const double bottom = scene.fluid.at(0).box.min[1];
+  const double depth = scene.fluid.at(0).box.max[1] - bottom;
   auto sim = Simulation::create(scene);
   DeepSurface r;
   RunCallbacks callbacks;
@@ -121,10 +120,10 @@ DeepSurface deepSurfaceParticles(double seedBeta) {
     int lower = 0;
     for (std::size_t i = 0; i < s.size(); ++i) {
       if (s.types[i] != ParticleType::Fluid) continue;
-      const double z = s.positions[i][1];
+      const double z = s.positions[i][1] - bottom;
       if (surface[i] > 0.5f && z < depth - 3.0 * l0) ++r.flagged;
       if (z < 0.5 * depth) {
-        squared += std::pow((p[i] - rhoGH / 0.5 * (depth - z)) / (2.0 * rhoGH), 2);
+        squared += std::pow((p[i] - rhoG * (depth - z)) / (rhoG * depth), 2);
         ++lower;
       }
     }
