@@ -261,6 +261,9 @@ class MpsSimulation final : public Simulation {
   /// the grid. A step too large for the flow gets there (a fixed step of 4 ms in the 2D dam break: 124 m/s
   /// at t = 0.13 s). `stage` says what moved it.
   void checkMoved(const char* stage) const;
+  /// The failure of a fluid particle at `x` outside the domain (or the grid), `when` after "left the
+  /// domain" (empty, or " in the prediction,").
+  [[noreturn]] void failLeftDomain(std::size_t i, const std::string& when, const Vec& x, double speed) const;
   /// A fluid particle closer to a mesh's surface than the solid margin (a thin, fast sheet can pass
   /// between wall particles, which only repel through pressure and collision) is put back on the margin
   /// and loses its velocity into the solid.
@@ -1201,10 +1204,7 @@ void MpsSimulation<Dim>::checkState() const {
   if (i == x_.size()) return;
   if (!x_[i].allFinite()) fail(i, "position", "not finite (the step blew up)");
   if (!v_[i].allFinite()) fail(i, "velocity", "not finite (the step blew up)");
-  std::ostringstream s;
-  s << "left the domain at " << x_[i].transpose() << " (domain " << domainMin_.transpose() << " to "
-    << domainMax_.transpose() << "); speed " << v_[i].norm() << " m/s";
-  fail(i, "position", s.str());
+  failLeftDomain(i, "", x_[i], v_[i].norm());
 }
 
 template <int Dim>
@@ -1215,10 +1215,15 @@ void MpsSimulation<Dim>::checkMoved(const char* stage) const {
   if (i == xStar_.size()) return;
   if (!xStar_[i].allFinite())
     fail(i, "position", std::string("not finite after the ") + stage + " (the step blew up)");
+  failLeftDomain(i, std::string(" in the ") + stage + ",", xStar_[i], vStar_[i].norm());
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::failLeftDomain(std::size_t i, const std::string& when, const Vec& x,
+                                        double speed) const {
   std::ostringstream s;
-  s << "left the domain in the " << stage << ", at " << xStar_[i].transpose() << " (domain "
-    << domainMin_.transpose() << " to " << domainMax_.transpose() << "); speed " << vStar_[i].norm()
-    << " m/s";
+  s << "left the domain" << when << " at " << x.transpose() << " (domain " << domainMin_.transpose() << " to "
+    << domainMax_.transpose() << "); speed " << speed << " m/s";
   fail(i, "position", s.str());
 }
 
