@@ -34,7 +34,6 @@ class BlockSymmetricGaussSeidel {
     const int n = static_cast<int>(a.rows());
     outer_ = a.outerIndexPtr();
     inner_ = a.innerIndexPtr();
-    value_ = a.valuePtr();
     coloured_ = chunks >= 4 && chunks % 2 == 0 && n / chunks > 0;
     if (coloured_) {
       splitRows(n, chunks, blockStart_);
@@ -45,6 +44,7 @@ class BlockSymmetricGaussSeidel {
     diagonalAt_.resize(static_cast<std::size_t>(n));
     upperEnd_.resize(static_cast<std::size_t>(n));
     inverseDiagonal_.resize(static_cast<std::size_t>(n));
+    scaled_.resize(static_cast<std::size_t>(a.nonZeros()));
     forEachBlock([&](int first, int last) {
       for (int i = first; i < last; ++i) {
         const int* row = inner_ + outer_[i];
@@ -55,7 +55,10 @@ class BlockSymmetricGaussSeidel {
         diagonalAt_[i] = static_cast<int>(std::lower_bound(row, rowEnd, i) - inner_);
         upperEnd_[i] =
             static_cast<int>((rowEnd[-1] < last ? rowEnd : std::lower_bound(row, rowEnd, last)) - inner_);
-        inverseDiagonal_[i] = 1.0 / value_[diagonalAt_[i]];
+        // The row scaled by 1 / a_ii: no multiply on the chain from row to row (the sweeps skip a_ii).
+        const double inverse = 1.0 / a.valuePtr()[diagonalAt_[i]];
+        inverseDiagonal_[i] = inverse;
+        for (int p = outer_[i]; p < outer_[i + 1]; ++p) scaled_[p] = a.valuePtr()[p] * inverse;
       }
     });
   }
@@ -69,12 +72,15 @@ class BlockSymmetricGaussSeidel {
       applyColoured(r, z);
       return;
     }
+    const double* value = scaled_.data();
     forEachBlock([&](int first, int last) {
+      double previous = 0.0;              // the row solved last
       for (int i = first; i < last; ++i)  // (D + L) w = r
-        z[i] = sweepRow<false>(value_, inner_, lowerBegin_[i], diagonalAt_[i], r[i], z) * inverseDiagonal_[i];
+        z[i] = previous = sweepRow<false>(value, inner_, lowerBegin_[i], diagonalAt_[i],
+                                          r[i] * inverseDiagonal_[i], z, i - 1, previous);
       for (int i = last - 1; i >= first; --i)  // (D + U) z = D w
-        z[i] +=
-            sweepRow<true>(value_, inner_, diagonalAt_[i] + 1, upperEnd_[i], 0.0, z) * inverseDiagonal_[i];
+        z[i] = previous =
+            z[i] + sweepRow<true>(value, inner_, diagonalAt_[i] + 1, upperEnd_[i], 0.0, z, i + 1, previous);
     });
   }
 
@@ -101,25 +107,28 @@ class BlockSymmetricGaussSeidel {
   /// neighbouring chunks are of the other colour: before an odd row in the forward sweep, after an even
   /// one (so in the backward sweep, whose order is the reverse, they come before the even rows).
   void applyColoured(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+    const double* value = scaled_.data();
     auto others = [&](int i, const Eigen::VectorXd& v) {  // most rows have none (the chunk's inside)
       if (lowerBegin_[i] == outer_[i] && upperEnd_[i] == outer_[i + 1]) return 0.0;
-      return sparseDot(value_, inner_, outer_[i], lowerBegin_[i], v) +
-             sparseDot(value_, inner_, upperEnd_[i], outer_[i + 1], v);
+      return sparseDot(value, inner_, outer_[i], lowerBegin_[i], v) +
+             sparseDot(value, inner_, upperEnd_[i], outer_[i + 1], v);
     };
     for (int colour = 0; colour < 2; ++colour)  // (D + L) w = r
       forEachChunkOf(colour, [&](int first, int last) {
+        double previous = 0.0;  // the row solved last
         for (int i = first; i < last; ++i) {
-          const double rhs = colour == 0 ? r[i] : r[i] - others(i, z);
-          z[i] =
-              sweepRow<false>(value_, inner_, lowerBegin_[i], diagonalAt_[i], rhs, z) * inverseDiagonal_[i];
+          const double rhs = r[i] * inverseDiagonal_[i] - (colour == 0 ? 0.0 : others(i, z));
+          z[i] = previous =
+              sweepRow<false>(value, inner_, lowerBegin_[i], diagonalAt_[i], rhs, z, i - 1, previous);
         }
       });
     for (int colour = 1; colour >= 0; --colour)  // (D + U) z = D w
       forEachChunkOf(colour, [&](int first, int last) {
+        double previous = 0.0;
         for (int i = last - 1; i >= first; --i) {
           const double rhs = colour == 1 ? 0.0 : -others(i, z);
-          z[i] +=
-              sweepRow<true>(value_, inner_, diagonalAt_[i] + 1, upperEnd_[i], rhs, z) * inverseDiagonal_[i];
+          z[i] = previous =
+              z[i] + sweepRow<true>(value, inner_, diagonalAt_[i] + 1, upperEnd_[i], rhs, z, i + 1, previous);
         }
       });
   }
@@ -142,8 +151,8 @@ class BlockSymmetricGaussSeidel {
 
   const int* outer_ = nullptr;
   const int* inner_ = nullptr;
-  const double* value_ = nullptr;
   std::vector<int> blockStart_, lowerBegin_, diagonalAt_, upperEnd_;
+  std::vector<double> scaled_;  // A's entries, row i's times 1 / a_ii
   std::vector<double> inverseDiagonal_;
   bool coloured_ = false;
 };

@@ -24,20 +24,23 @@ inline double sparseDot(const Value* value, const int* index, int begin, int end
   return (s0 + s1) + (s2 + s3);
 }
 
-/// One row of a triangular sweep: rhs - the sum of value[p] * v[index[p]] over [begin, end), where the
-/// entry of the unknown the sweep solved last (the row's nearest neighbour in cell order: the last entry
-/// of a row's lower part going down, the first of its upper part going up, `kUpward`) is subtracted on
-/// its own after the others. The sum of the others does not wait for the previous row, so only one
-/// multiply-add, not a whole four-way reduction, lies on the chain from row to row (the 2D dam break's
-/// solve: 3.38 -> 3.23 ms a step, the same iterations).
+/// One row of a triangular sweep: rhs - the sum of value[p] * v[index[p]] over [begin, end). The row the
+/// sweep solved just before (`last`, whose result `lastValue` is still in a register) is most often the
+/// row's nearest neighbour in cell order: the last entry of a row's lower part going down, the first of
+/// its upper part going up (`kUpward`). Its term is then taken from the register, after the others, so
+/// that one multiply-add, not a load of what was just stored and a four-way reduction, lies on the chain
+/// from row to row. With rows scaled by their diagonal (BlockSymmetricGaussSeidel.hpp) the 2D dam break's
+/// preconditioner, 5,000 rows: 57 -> 38 us an application (it took 3.38 -> 3.23 ms of solve a step when
+/// the term first went last).
 template <bool kUpward, class Value, class Vector>
-inline double sweepRow(const Value* value, const int* index, int begin, int end, double rhs,
-                       const Vector& v) {
+inline double sweepRow(const Value* value, const int* index, int begin, int end, double rhs, const Vector& v,
+                       int last, double lastValue) {
   if (begin == end) return rhs;
   const int latest = kUpward ? begin : end - 1;
+  if (index[latest] != last) return rhs - sparseDot(value, index, begin, end, v);
   const double others =
       kUpward ? sparseDot(value, index, begin + 1, end, v) : sparseDot(value, index, begin, end - 1, v);
-  return (rhs - others) - value[latest] * v[index[latest]];
+  return (rhs - others) - value[latest] * lastValue;
 }
 
 /// Boundaries of `parts` contiguous ranges of nearly equal size over [0, n): parts + 1 values, at least
