@@ -4,20 +4,22 @@
 // aggregates: a particle with its neighbours, found on the matrix graph by greedy aggregation (Vanek,
 // Mandel & Brezina 1996). CG then works in the A-orthogonal complement of span Z, and the smooth error
 // modes that a local preconditioner leaves for many iterations (those that vary slowly over the whole
-// water body) are solved exactly on the coarse matrix E = Z^T A Z, one unknown per aggregate.
+// water body) are solved exactly on the coarse matrix E = Z^T A Z, one unknown per aggregate, factored
+// in the aggregates' own order (EnvelopeCholesky.hpp).
 //
 // Setup runs per slab of rows in parallel: aggregates do not cross slab boundaries (slabs come from the
 // row count only, so results do not depend on the thread count).
 
+#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
-#include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
+#include "EnvelopeCholesky.hpp"
 #include "SparseKernels.hpp"
 
 namespace mpscave::sim {
@@ -95,10 +97,8 @@ class AggregateDeflation {
     }
     wtStart_[k_] = base;
     epoch_ += k_;
-    coarseMatrix_.resize(k_, k_);
-    coarseMatrix_.setFromTriplets(triplets_.begin(), triplets_.end());
-    coarse_.compute(coarseMatrix_);
-    return coarse_.info() == Eigen::Success;
+    coarse_.analyse(k_, triplets_);
+    return coarse_.factor(triplets_);
   }
 
   int size() const { return k_; }
@@ -108,7 +108,7 @@ class AggregateDeflation {
   /// g = Z^T v: the sum of v over each aggregate.
   void restrictToCoarse(const Eigen::VectorXd& v, Eigen::VectorXd& g) const {
     g.resize(k_);
-    tbb::parallel_for(0, k_, [&](int c) {
+    forAggregates([&](int c) {
       double s = 0.0;
       for (int m = memberStart_[c]; m < memberStart_[c + 1]; ++m) s += v[members_[m]];
       g[c] = s;
@@ -117,12 +117,11 @@ class AggregateDeflation {
   /// g = W^T v = Z^T A v.
   void restrictProductToCoarse(const Eigen::VectorXd& v, Eigen::VectorXd& g) const {
     g.resize(k_);
-    tbb::parallel_for(0, k_, [&](int c) {
-      g[c] = sparseDot(wtVal_.data(), wtCol_.data(), wtStart_[c], wtStart_[c + 1], v);
-    });
+    forAggregates(
+        [&](int c) { g[c] = sparseDot(wtVal_.data(), wtCol_.data(), wtStart_[c], wtStart_[c + 1], v); });
   }
   /// g := E^{-1} g.
-  void solveCoarse(Eigen::VectorXd& g) const { g = coarse_.solve(g); }
+  void solveCoarse(Eigen::VectorXd& g) const { coarse_.solveInPlace(g); }
 
  private:
   struct Slab {
@@ -154,6 +153,18 @@ class AggregateDeflation {
       }
     }
   };
+
+  /// f(c) for every aggregate, in parallel over ranges of kAggregatesPerTask: an aggregate's work is a few
+  /// dozen entries, less than a task of its own costs (the 2D dam break's 344 aggregates, one thread: W^T z
+  /// 11.2 us a task each, 5.7 us in ranges).
+  template <class F>
+  void forAggregates(F&& f) const {
+    tbb::parallel_for(tbb::blocked_range<int>(0, k_, kAggregatesPerTask),
+                      [&](const tbb::blocked_range<int>& r) {
+                        for (int c = r.begin(); c != r.end(); ++c) f(c);
+                      });
+  }
+  static constexpr int kAggregatesPerTask = 256;
 
   /// Greedy aggregation of one slab on the graph of A (Vanek et al. 1996): (1) a row whose neighbours
   /// are all free becomes an aggregate with them; (2) rows left over join the pass-1 aggregate they are
@@ -268,8 +279,7 @@ class AggregateDeflation {
   std::vector<double> wtVal_;
   tbb::enumerable_thread_specific<Scratch> scratch_;
   std::vector<Eigen::Triplet<double>> triplets_;
-  Eigen::SparseMatrix<double> coarseMatrix_;
-  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> coarse_;
+  EnvelopeCholesky coarse_;
 };
 
 }  // namespace mpscave::sim

@@ -6,6 +6,7 @@ add_executable(mpscave_sim_tests
   SceneTest.cpp
   PressureSolverTest.cpp
   BlockSymmetricGaussSeidelTest.cpp
+  EnvelopeCholeskyTest.cpp
   HydrostaticTest.cpp
   DamBreak2dTest.cpp
   StudyGuardTest.cpp
@@ -17,7 +18,8 @@ add_executable(mpscave_sim_tests
   ParticleSetupTest.cpp
   OpenBoundaryTest.cpp)
 target_link_libraries(mpscave_sim_tests PRIVATE mpscave_sim mpscave_warnings GTest::gtest_main TBB::tbb)
-# The solver's header-only pieces (BlockSymmetricGaussSeidelTest.cpp tests one directly).
+# The solver's header-only pieces (BlockSymmetricGaussSeidelTest.cpp and EnvelopeCholeskyTest.cpp test
+# two directly).
 target_include_directories(mpscave_sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
 target_compile_definitions(mpscave_sim_tests PRIVATE MPSCAVE_SHARED_DATA="${MPSCAVE_SHARED_DATA}"
                                                      MPSCAVE_ASSETS="${MPSCAVE_ASSETS}")
