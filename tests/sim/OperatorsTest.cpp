@@ -152,7 +152,10 @@ TEST(Operators, PairListsHoldEachRadiusInCandidateOrder) {
   for (std::size_t q = 0; q < near.size(); ++q) {
     EXPECT_EQ(g.j[q], near[q]);
     EXPECT_EQ(g.wGradient[q], weight(g.r[q].norm(), 2.1 * l0));
-    EXPECT_EQ(g.wOverR2[q], g.wGradient[q] / g.r[q].squaredNorm());
+    // w / r^2 from the one division a pair, 1 / r (to the bit).
+    const double inverse = 1.0 / g.r[q].norm();
+    EXPECT_EQ(g.wOverR2[q], g.wGradient[q] * inverse * inverse);
+    EXPECT_NEAR(g.wOverR2[q], g.wGradient[q] / g.r[q].squaredNorm(), 1e-14 * g.wOverR2[q]);
   }
   for (std::size_t q = 0; q < wide.size(); ++q) {
     EXPECT_EQ(l.j[q], wide[q]);

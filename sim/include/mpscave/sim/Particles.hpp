@@ -25,9 +25,13 @@ constexpr TypeMask kAllTypes =
     maskOf(ParticleType::Fluid) | maskOf(ParticleType::Wall) | maskOf(ParticleType::Dummy);
 constexpr TypeMask kPressureTypes = maskOf(ParticleType::Fluid) | maskOf(ParticleType::Wall);
 
-/// MPS weight w(r) = re/r - 1 for 0 < r < re (Koshizuka & Oka 1996). Lengths in any one unit.
+/// MPS weight w(r) = re/r - 1 for 0 < r < re (Koshizuka & Oka 1996), from 1/r (weightOfInverse): the
+/// pair operators reuse that one division for w/r^2. Lengths in any one unit.
+inline double weightOfInverse(double inverseR, double re) {
+  return re * inverseR - 1.0;
+}
 inline double weight(double r, double re) {
-  return (r > 0.0 && r < re) ? re / r - 1.0 : 0.0;
+  return (r > 0.0 && r < re) ? weightOfInverse(1.0 / r, re) : 0.0;
 }
 
 /// Reference values from a particle deep inside the initial regular lattice (never hard-coded).
@@ -186,16 +190,19 @@ struct Operators {
       const Vec r = x[j] - x[i];
       const double r2 = r.squaredNorm();
       if (r2 >= reach2 || r2 == 0.0) continue;
-      // Only pairs of positive weight (a pair whose distance rounds to the radius has none).
+      // Only pairs of positive weight (a pair whose distance rounds to the radius has none). One division
+      // a pair: w and w/r^2 both from 1/r (weight() computes w the same way, to the bit).
       const double d = std::sqrt(r2);
-      const double wGradient = r2 < gradient2 ? weight(d, reGradient) : 0.0;
+      const double inverse = 1.0 / d;
+      const double wGradient = r2 < gradient2 && d < reGradient ? weightOfInverse(inverse, reGradient) : 0.0;
       if (wGradient > 0.0) {
         out.r[k] = r;
         out.wGradient[k] = wGradient;
-        out.wOverR2[k] = wGradient / r2;
+        out.wOverR2[k] = wGradient * inverse * inverse;
         out.j[k++] = j;
       }
-      const double wLaplacian = !out.oneWeight && r2 < laplacian2 ? weight(d, reLaplacian) : 0.0;
+      const double wLaplacian =
+          !out.oneWeight && r2 < laplacian2 && d < reLaplacian ? weightOfInverse(inverse, reLaplacian) : 0.0;
       if (wLaplacian > 0.0) {
         out.wLaplacian[m] = wLaplacian;
         out.jLaplacian[m++] = j;
