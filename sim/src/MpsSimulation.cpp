@@ -378,6 +378,8 @@ class MpsSimulation final : public Simulation {
   std::vector<int> row_;    // unknown index, or -1
   std::vector<std::uint32_t> rowParticle_;
   std::vector<std::uint8_t> touchesDirichlet_;  // per row: a Dirichlet particle in Laplacian reach
+  std::vector<std::uint32_t> queue_;            // excludeClustersWithoutDirichlet's walk
+  std::vector<std::uint8_t> reached_;
   SparseMatrix a_;
   Eigen::VectorXd b_, solution_;
   std::vector<std::uint32_t> order_;
@@ -1016,25 +1018,32 @@ void MpsSimulation<Dim>::excludeClustersWithoutDirichlet(StepReport& report) {
   // (their rows become the identity's, with a zero right-hand side: they couple to no reached row, so
   // the rest of the system stays as it is) and are reported.
   const auto rows = static_cast<std::size_t>(a_.rows());
-  std::vector<std::uint32_t> queue;
-  std::vector<std::uint8_t> reached(rows, 0);
+  // Each row enters the queue once: room for all of them, kept from step to step (a growing queue, the
+  // 3D dam break's 27,000 rows: 1.1 ms a step, 0.64 ms in place).
+  queue_.resize(rows);
+  reached_.assign(rows, 0);
+  std::uint32_t* queue = queue_.data();
+  std::uint8_t* reached = reached_.data();
+  std::size_t tail = 0;
   for (std::size_t r = 0; r < rows; ++r)
     if (touchesDirichlet_[r]) {
       reached[r] = 1;
-      queue.push_back(static_cast<std::uint32_t>(r));
+      queue[tail++] = static_cast<std::uint32_t>(r);
     }
   const int* outer = a_.outerIndexPtr();
   const int* inner = a_.innerIndexPtr();
-  for (std::size_t k = 0; k < queue.size() && queue.size() < rows; ++k) {
+  for (std::size_t k = 0; k < tail && tail < rows; ++k) {
     // The queue jumps through the matrix: fetch the columns of a row a few places ahead.
-    if (k + 8 < queue.size()) __builtin_prefetch(inner + outer[queue[k + 8]]);
-    for (int q = outer[queue[k]]; q < outer[queue[k] + 1]; ++q)
-      if (!reached[static_cast<std::size_t>(inner[q])]) {
-        reached[static_cast<std::size_t>(inner[q])] = 1;
-        queue.push_back(static_cast<std::uint32_t>(inner[q]));
+    if (k + 8 < tail) __builtin_prefetch(inner + outer[queue[k + 8]]);
+    for (int q = outer[queue[k]]; q < outer[queue[k] + 1]; ++q) {
+      const auto c = static_cast<std::uint32_t>(inner[q]);
+      if (!reached[c]) {
+        reached[c] = 1;
+        queue[tail++] = c;
       }
+    }
   }
-  if (queue.size() == rows) return;
+  if (tail == rows) return;
   double* value = a_.valuePtr();
   for (std::size_t r = 0; r < rows; ++r)
     if (!reached[r]) {
