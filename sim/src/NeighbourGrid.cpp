@@ -153,13 +153,20 @@ std::int64_t NeighbourGrid<Dim>::cellOf(const Vec& x) const {
 
 template <int Dim>
 void NeighbourGrid<Dim>::bin(const std::vector<Vec>& x) {
-  const std::int64_t cells = dims_.prod();
   cellOfParticle_.resize(x.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, x.size(), 4096), [&](const auto& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i) cellOfParticle_[i] = cellOf(x[i]);
   });
-  cellStart_.assign(static_cast<std::size_t>(cells) + 1, 0);
-  for (std::int64_t c : cellOfParticle_) ++cellStart_[static_cast<std::size_t>(c) + 1];
+  // Counted over the cells from the first to the last that hold a particle only (cellBegin): the water
+  // and its walls fill a tenth of the 2D dam break's domain, which is 2 m tall for the splashes.
+  std::int64_t first = std::numeric_limits<std::int64_t>::max(), last = -1;
+  for (std::int64_t c : cellOfParticle_) {
+    first = std::min(first, c);
+    last = std::max(last, c);
+  }
+  cellBase_ = last >= 0 ? first : 0;
+  cellStart_.assign(static_cast<std::size_t>(last >= 0 ? last - first + 2 : 1), 0);
+  for (std::int64_t c : cellOfParticle_) ++cellStart_[static_cast<std::size_t>(c - cellBase_) + 1];
   for (std::size_t c = 1; c < cellStart_.size(); ++c) cellStart_[c] += cellStart_[c - 1];
 }
 
@@ -169,7 +176,7 @@ void NeighbourGrid<Dim>::orderByCell(std::vector<std::uint32_t>& order) {
   next_.assign(cellStart_.begin(), cellStart_.end() - 1);
   order.resize(cellOfParticle_.size());
   for (std::size_t i = 0; i < cellOfParticle_.size(); ++i)
-    order[next_[static_cast<std::size_t>(cellOfParticle_[i])]++] = static_cast<std::uint32_t>(i);
+    order[next_[static_cast<std::size_t>(cellOfParticle_[i] - cellBase_)]++] = static_cast<std::uint32_t>(i);
 }
 
 template <int Dim>
@@ -294,8 +301,8 @@ auto NeighbourGrid<Dim>::lister(const std::vector<Vec>& x, const std::vector<Par
       int rows = 0;
       std::uint32_t length = 0;
       auto add = [&](std::int64_t base) {
-        begin[rows] = cellStart_[static_cast<std::size_t>(base + lo[0])];
-        end[rows] = cellStart_[static_cast<std::size_t>(base + hi[0] + 1)];
+        begin[rows] = cellBegin(base + lo[0]);
+        end[rows] = cellBegin(base + hi[0] + 1);
         length += end[rows] - begin[rows];
         ++rows;
       };
@@ -306,8 +313,8 @@ auto NeighbourGrid<Dim>::lister(const std::vector<Vec>& x, const std::vector<Par
     }
 #endif
     auto row = [&](std::int64_t base) {
-      const std::uint32_t b = cellStart_[static_cast<std::size_t>(base + lo[0])];
-      const std::uint32_t e = cellStart_[static_cast<std::size_t>(base + hi[0] + 1)];
+      const std::uint32_t b = cellBegin(base + lo[0]);
+      const std::uint32_t e = cellBegin(base + hi[0] + 1);
       if (list.size() < used + (e - b)) list.resize(2 * (used + (e - b)));
       std::uint32_t* slot = list.data();
       auto scan = [&](auto particleAt) {
@@ -342,7 +349,7 @@ void NeighbourGrid<Dim>::listInBins(const std::vector<Vec>& x, const std::vector
     // Cells within a list radius of a cell holding fluid: every particle with fluid in its list. A
     // separable dilation, one sweep per axis, over the box of the fluid cells grown by that reach only:
     // the rest of the grid (the air of a tall domain, dry solids) stays unmarked without being swept.
-    const std::size_t cells = cellStart_.size() - 1;
+    const auto cells = static_cast<std::size_t>(dims_.prod());
     cellHasFluid_.assign(cells, 0);
     dilated_.assign(cells, 0);
     const std::int64_t grow = static_cast<std::int64_t>(std::ceil(reachRadius / cellSize_));

@@ -3,6 +3,7 @@
 // the simulation stores its particles, so that neighbours sit close in memory.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cstdint>
 #include <stdexcept>
 #include <vector>
@@ -100,7 +101,16 @@ class NeighbourGrid {
   /// side: few cells on their faces in a wide, shallow room.
   Eigen::Matrix<std::int64_t, Dim, 1> stride_;
   int slowAxis_ = Dim - 1, middleAxis_ = Dim == 3 ? 1 : 0;
-  std::vector<std::uint32_t> cellStart_;  ///< particles of cell c: cellStart_[c] .. cellStart_[c+1]
+  /// The first particle (in bin order) of cell c: the particles of c are cellBegin(c) .. cellBegin(c + 1).
+  std::uint32_t cellBegin(std::int64_t c) const {
+    const std::int64_t k =
+        std::clamp<std::int64_t>(c - cellBase_, 0, static_cast<std::int64_t>(cellStart_.size()) - 1);
+    return cellStart_[static_cast<std::size_t>(k)];
+  }
+  /// cellStart_[k]: the particles in cells before cellBase_ + k. Held from the first cell with a particle
+  /// (cellBase_) to one past the last: before it 0, after it all.
+  std::vector<std::uint32_t> cellStart_;
+  std::int64_t cellBase_ = 0;
   std::vector<std::int64_t> cellOfParticle_;
   std::vector<std::int64_t> sortedCells_;  ///< cellOfParticle_ in the order computeOrder gave
   std::vector<std::uint32_t> next_;
