@@ -51,9 +51,10 @@ class EnvelopeCholesky {
       const int oi = offset(i);
       for (int j = first_[i]; j < i; ++j) {
         const int from = std::max(first_[i], first_[j]);
-        l[oi + j] = (l[oi + j] - dot(l + oi + from, l + offset(j) + from, j - from)) * inverseDiagonal_[j];
+        l[oi + j] =
+            (l[oi + j] - dot(l + (oi + from), l + (offset(j) + from), j - from)) * inverseDiagonal_[j];
       }
-      const double d = l[oi + i] - dot(l + oi + first_[i], l + oi + first_[i], i - first_[i]);
+      const double d = l[oi + i] - dot(l + (oi + first_[i]), l + (oi + first_[i]), i - first_[i]);
       if (!(d > 0.0)) return false;
       l[oi + i] = std::sqrt(d);
       inverseDiagonal_[i] = 1.0 / l[oi + i];
@@ -66,7 +67,7 @@ class EnvelopeCholesky {
     double* x = g.data();
     const double* l = l_.data();
     for (int i = 0; i < k_; ++i)  // L y = g, row by row
-      x[i] = (x[i] - dot(l + offset(i) + first_[i], x + first_[i], i - first_[i])) * inverseDiagonal_[i];
+      x[i] = (x[i] - dot(l + (offset(i) + first_[i]), x + first_[i], i - first_[i])) * inverseDiagonal_[i];
     for (int i = k_ - 1; i >= 0; --i) {  // L^T x = y, column by column (row i of L is column i of L^T)
       x[i] *= inverseDiagonal_[i];
       const double xi = x[i];
@@ -76,7 +77,7 @@ class EnvelopeCholesky {
   }
 
  private:
-  /// L_ij is l_[offset(i) + j] for first_i <= j <= i.
+  /// L_ij is l_[offset(i) + j] for first_i <= j <= i (offset(i) itself may be negative: add j first).
   int offset(int i) const { return start_[i] - first_[i]; }
 
   /// sum a[t] b[t], t < n, in four partial sums (a fixed order: the same bits on every run).
