@@ -1,6 +1,7 @@
 // The MPS time step (docs/method.md). One code base for Dim = 2 and Dim = 3.
 
 #include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
@@ -31,9 +32,20 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+/// Whether TBB may use one thread only (`--threads 1`): the loops below then run in place. A parallel_for
+/// split into tasks of 256 particles costs about 2 us more than the plain loop over the 2D dam break's
+/// 6,900 particles on one thread, and a step runs some 30 of them.
+bool oneThread() {
+  return tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) == 1;
+}
+
 /// Runs f(i) for i in [0, n) in parallel (TBB).
 template <class F>
 void parallelFor(std::size_t n, F&& f, std::size_t grain = 256) {
+  if (oneThread()) {
+    for (std::size_t i = 0; i < n; ++i) f(i);
+    return;
+  }
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
