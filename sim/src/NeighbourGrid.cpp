@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <array>
@@ -11,6 +12,7 @@
 #include <numeric>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #if defined(__GNUC__) && defined(__x86_64__)
 #include <immintrin.h>
@@ -154,16 +156,21 @@ std::int64_t NeighbourGrid<Dim>::cellOf(const Vec& x) const {
 template <int Dim>
 void NeighbourGrid<Dim>::bin(const std::vector<Vec>& x) {
   cellOfParticle_.resize(x.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, x.size(), 4096), [&](const auto& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) cellOfParticle_[i] = cellOf(x[i]);
-  });
   // Counted over the cells from the first to the last that hold a particle only (cellBegin): the water
   // and its walls fill a tenth of the 2D dam break's domain, which is 2 m tall for the splashes.
-  std::int64_t first = std::numeric_limits<std::int64_t>::max(), last = -1;
-  for (std::int64_t c : cellOfParticle_) {
-    first = std::min(first, c);
-    last = std::max(last, c);
-  }
+  using Range = std::pair<std::int64_t, std::int64_t>;
+  const auto [first, last] = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, x.size(), 4096), Range{std::numeric_limits<std::int64_t>::max(), -1},
+      [&](const auto& range, Range r) {
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+          const std::int64_t c = cellOfParticle_[i] = cellOf(x[i]);
+          r = {std::min(r.first, c), std::max(r.second, c)};
+        }
+        return r;
+      },
+      [](Range a, Range b) {
+        return Range{std::min(a.first, b.first), std::max(a.second, b.second)};
+      });
   cellBase_ = last >= 0 ? first : 0;
   cellStart_.assign(static_cast<std::size_t>(last >= 0 ? last - first + 2 : 1), 0);
   for (std::int64_t c : cellOfParticle_) ++cellStart_[static_cast<std::size_t>(c - cellBase_) + 1];
