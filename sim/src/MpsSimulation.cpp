@@ -1,7 +1,6 @@
 // The MPS time step (docs/method.md). One code base for Dim = 2 and Dim = 3.
 
 #include <tbb/blocked_range.h>
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
@@ -20,6 +19,8 @@
 #include "mpscave/sim/PressureSolver.hpp"
 #include "mpscave/sim/Simulation.hpp"
 
+#include "Parallel.hpp"
+
 namespace mpscave::sim {
 
 const char* PhaseTimes::name(int phase) {
@@ -32,14 +33,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-/// Whether TBB may use one thread only (`--threads 1`): the loops below then run in place. A parallel_for
-/// split into tasks of 256 particles costs about 2 us more than the plain loop over the 2D dam break's
-/// 6,900 particles on one thread, and a step runs some 30 of them.
-bool oneThread() {
-  return tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) == 1;
-}
-
-/// Runs f(i) for i in [0, n) in parallel (TBB).
+/// Runs f(i) for i in [0, n) in parallel (TBB), in place on one thread (Parallel.hpp).
 template <class F>
 void parallelFor(std::size_t n, F&& f, std::size_t grain = 256) {
   if (oneThread()) {
@@ -55,6 +49,11 @@ void parallelFor(std::size_t n, F&& f, std::size_t grain = 256) {
 /// Largest value of f(i) over [0, n), in parallel.
 template <class F>
 double parallelMax(std::size_t n, F&& f) {
+  if (oneThread()) {
+    double m = 0.0;
+    for (std::size_t i = 0; i < n; ++i) m = std::max(m, f(i));
+    return m;
+  }
   return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, n, 1024), 0.0,
       [&](const tbb::blocked_range<std::size_t>& r, double m) {
@@ -67,6 +66,11 @@ double parallelMax(std::size_t n, F&& f) {
 /// The smallest i in [0, n) with f(i) true, or n: chunks searched in parallel, each from its start.
 template <class F>
 std::size_t firstWhere(std::size_t n, F&& f) {
+  if (oneThread()) {
+    for (std::size_t i = 0; i < n; ++i)
+      if (f(i)) return i;
+    return n;
+  }
   return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, n, 4096), n,
       [&](const tbb::blocked_range<std::size_t>& r, std::size_t first) {

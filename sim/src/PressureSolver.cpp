@@ -11,6 +11,7 @@
 #include "AggregateDeflation.hpp"
 #include "BlockIncompleteCholesky.hpp"
 #include "BlockSymmetricGaussSeidel.hpp"
+#include "Parallel.hpp"
 #include "SparseKernels.hpp"
 
 namespace mpscave::sim {
@@ -141,6 +142,10 @@ class ConjugateGradientSolver final : public PressureSolver {
   }
   template <class F>
   static void forChunks(Eigen::Index n, F&& f) {
+    if (oneThread()) {
+      for (Eigen::Index i = 0; i < n; ++i) f(i);
+      return;
+    }
     tbb::parallel_for(Eigen::Index(0), (n + kChunk - 1) / kChunk, [&](Eigen::Index c) {
       for (Eigen::Index i = c * kChunk, e = std::min(n, (c + 1) * kChunk); i < e; ++i) f(i);
     });
@@ -149,11 +154,16 @@ class ConjugateGradientSolver final : public PressureSolver {
   template <class F>
   double chunkSum(Eigen::Index n, F&& f) {
     partial_.assign(static_cast<std::size_t>((n + kChunk - 1) / kChunk), 0.0);
-    tbb::parallel_for(Eigen::Index(0), static_cast<Eigen::Index>(partial_.size()), [&](Eigen::Index c) {
+    auto chunk = [&](Eigen::Index c) {
       double s = 0.0;
       for (Eigen::Index i = c * kChunk, e = std::min(n, (c + 1) * kChunk); i < e; ++i) s += f(i);
       partial_[static_cast<std::size_t>(c)] = s;
-    });
+    };
+    const auto chunks = static_cast<Eigen::Index>(partial_.size());
+    if (oneThread())  // the same chunks, summed in the same order
+      for (Eigen::Index c = 0; c < chunks; ++c) chunk(c);
+    else
+      tbb::parallel_for(Eigen::Index(0), chunks, chunk);
     double s = 0.0;
     for (double v : partial_) s += v;
     return s;
