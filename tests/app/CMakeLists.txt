@@ -9,7 +9,7 @@ if(TARGET mpscave_study)  # the study's resume test (bench/ built)
   target_compile_definitions(mpscave_app_tests PRIVATE MPSCAVE_STUDY="$<TARGET_FILE:mpscave_study>")
   add_dependencies(mpscave_app_tests mpscave_study)
 endif()
-gtest_discover_tests(mpscave_app_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+gtest_discover_tests(mpscave_app_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${MPSCAVE_TEST_TIMEOUT})
 
 # Scene meshes as solids (app/SceneGeometry.cpp with the sim and render layers) and the CAVE golden image.
 add_executable(mpscave_scene_tests SceneGeometryTest.cpp ${PROJECT_SOURCE_DIR}/app/SceneGeometry.cpp)
@@ -19,4 +19,4 @@ target_compile_definitions(mpscave_scene_tests PRIVATE MPSCAVE_BINARY="$<TARGET_
                                                        MPSCAVE_ASSETS="${MPSCAVE_ASSETS}"
                                                        MPSCAVE_APP_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
 add_dependencies(mpscave_scene_tests mpscave)
-gtest_discover_tests(mpscave_scene_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+gtest_discover_tests(mpscave_scene_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${MPSCAVE_TEST_TIMEOUT})

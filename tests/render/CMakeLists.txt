@@ -2,7 +2,7 @@
 add_executable(mpscave_render_tests SurfaceTest.cpp MeshIoTest.cpp RendererTest.cpp)
 target_link_libraries(mpscave_render_tests PRIVATE mpscave_render mpscave_warnings GTest::gtest_main TBB::tbb)
 target_compile_definitions(mpscave_render_tests PRIVATE MPSCAVE_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
-gtest_discover_tests(mpscave_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+gtest_discover_tests(mpscave_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${MPSCAVE_TEST_TIMEOUT})
 
 # Desktop windows need an X display: run under Xvfb (xvfb-run, Debian package xvfb).
 find_program(XVFB_RUN xvfb-run REQUIRED)

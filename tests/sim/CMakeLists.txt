@@ -23,4 +23,4 @@ target_link_libraries(mpscave_sim_tests PRIVATE mpscave_sim mpscave_warnings GTe
 target_include_directories(mpscave_sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
 target_compile_definitions(mpscave_sim_tests PRIVATE MPSCAVE_SHARED_DATA="${MPSCAVE_SHARED_DATA}"
                                                      MPSCAVE_ASSETS="${MPSCAVE_ASSETS}")
-gtest_discover_tests(mpscave_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+gtest_discover_tests(mpscave_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${MPSCAVE_TEST_TIMEOUT})

@@ -4,7 +4,7 @@ add_executable(mpscave_vr_tests ProjectionTest.cpp DisplayTest.cpp OffscreenTest
 target_link_libraries(mpscave_vr_tests PRIVATE mpscave_vr mpscave_warnings GTest::gtest_main)
 target_compile_definitions(mpscave_vr_tests PRIVATE MPSCAVE_ASSETS="${MPSCAVE_ASSETS}"
                                                     MPSCAVE_VR_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
-gtest_discover_tests(mpscave_vr_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+gtest_discover_tests(mpscave_vr_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${MPSCAVE_TEST_TIMEOUT})
 
 # OpenXR: a test runtime (a shared library the Khronos loader negotiates with, chosen by XR_RUNTIME_JSON)
 # and the tests that run `mpscave run --display openxr.json` against it.
@@ -25,4 +25,4 @@ target_compile_definitions(mpscave_openxr_tests PRIVATE MPSCAVE_BINARY="$<TARGET
                                                         MPSCAVE_VR_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                                         MPSCAVE_TEST_XR_RUNTIME="${CMAKE_CURRENT_BINARY_DIR}/mpscave_test_xr_runtime.json")
 add_dependencies(mpscave_openxr_tests mpscave mpscave_test_xr_runtime)
-gtest_discover_tests(mpscave_openxr_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+gtest_discover_tests(mpscave_openxr_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${MPSCAVE_TEST_TIMEOUT})
