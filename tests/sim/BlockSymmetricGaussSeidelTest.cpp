@@ -1,7 +1,8 @@
 // The symmetric Gauss-Seidel preconditioner's coloured sweeps (sim/src/BlockSymmetricGaussSeidel.hpp):
 // with chunks that couple only to their neighbours, M^-1 r is the Gauss-Seidel of the whole matrix with
 // its rows in the order even chunks, then odd chunks (no coupling dropped); where chunks would couple
-// further, the blocks are used instead.
+// further, the blocks are used instead. The sweeps keep a_ij / a_ii in float: the reference is the
+// Gauss-Seidel of the matrix so rounded, to 1e-12.
 #include <gtest/gtest.h>
 
 #include <Eigen/SparseCore>
@@ -64,6 +65,17 @@ Eigen::VectorXd referenceSweeps(const Matrix& a, const std::vector<int>& sequenc
   return z;
 }
 
+/// The matrix whose Gauss-Seidel the preconditioner is: A with each coupling a_ij replaced by a_ii times
+/// a_ij / a_ii rounded to float, as the sweeps store it.
+Matrix asPreconditioned(Matrix a) {
+  for (int i = 0; i < a.outerSize(); ++i) {
+    const double diagonal = a.coeff(i, i);
+    for (Matrix::InnerIterator it(a, i); it; ++it)
+      if (it.col() != i) it.valueRef() = diagonal * static_cast<float>(it.value() / diagonal);
+  }
+  return a;
+}
+
 Eigen::VectorXd applied(const BlockSymmetricGaussSeidel& m, const Eigen::VectorXd& r) {
   Eigen::VectorXd z = Eigen::VectorXd::Zero(r.size());
   m.apply(r, z);
@@ -85,12 +97,15 @@ TEST(BlockSymmetricGaussSeidel, ColouredSweepsAreTheGaussSeidelOfTheReorderedMat
     for (int c = colour; c < 4; c += 2)
       for (int i = start[static_cast<std::size_t>(c)]; i < start[static_cast<std::size_t>(c) + 1]; ++i)
         sequence.push_back(i);
-  const Eigen::VectorXd expected = referenceSweeps(a, sequence, r);
+  const Eigen::VectorXd expected = referenceSweeps(asPreconditioned(a), sequence, r);
   EXPECT_LT((applied(m, r) - expected).norm(), 1e-12 * expected.norm());
+  // The couplings in float move it from the Gauss-Seidel of A itself by float's rounding only.
+  const Eigen::VectorXd exact = referenceSweeps(a, sequence, r);
+  EXPECT_LT((exact - expected).norm(), 1e-6 * exact.norm());
   // Not the row order's Gauss-Seidel, nor the blocks' (both differ from it by far more than rounding).
   std::vector<int> inOrder(static_cast<std::size_t>(a.rows()));
   for (int i = 0; i < a.rows(); ++i) inOrder[static_cast<std::size_t>(i)] = i;
-  EXPECT_GT((referenceSweeps(a, inOrder, r) - expected).norm(), 1e-6 * expected.norm());
+  EXPECT_GT((referenceSweeps(a, inOrder, r) - exact).norm(), 1e-3 * exact.norm());
 }
 
 TEST(BlockSymmetricGaussSeidel, ChunksCoupledFurtherFallBackToTheBlocks) {
@@ -103,7 +118,7 @@ TEST(BlockSymmetricGaussSeidel, ChunksCoupledFurtherFallBackToTheBlocks) {
   EXPECT_FALSE(m.coloured());
   std::vector<int> inOrder(static_cast<std::size_t>(a.rows()));
   for (int i = 0; i < a.rows(); ++i) inOrder[static_cast<std::size_t>(i)] = i;
-  const Eigen::VectorXd expected = referenceSweeps(a, inOrder, r);
+  const Eigen::VectorXd expected = referenceSweeps(asPreconditioned(a), inOrder, r);
   EXPECT_LT((applied(m, r) - expected).norm(), 1e-12 * expected.norm());
   // Fewer than four chunks are never coloured (no two chunks of one colour to run in parallel).
   const Matrix plain = poisson(100);
