@@ -70,22 +70,32 @@ class BlockSymmetricGaussSeidel {
   /// Whether compute() chose the coloured sweeps (for tests and reports).
   bool coloured() const { return coloured_; }
 
-  /// z = M^{-1} r.
-  void apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+  /// z = M^{-1} r; returns r . z, summed in the backward sweeps as each z_i is final (the conjugate
+  /// gradient's next pass over r and z saved): per block or chunk, then the parts in row order, so the
+  /// sum does not depend on the thread count.
+  double apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+    partialDot_.assign(blockStart_.size() - 1, 0.0);
     if (coloured_) {
       applyColoured(r, z);
-      return;
+    } else {
+      const float* value = scaled_.data();
+      forEachBlock([&](int first, int last) {
+        double previous = 0.0;              // the row solved last
+        for (int i = first; i < last; ++i)  // (D + L) w = r
+          z[i] = previous = sweepRow<false>(value, inner_, lowerBegin_[i], diagonalAt_[i],
+                                            r[i] * inverseDiagonal_[i], z, i - 1, previous);
+        double rz = 0.0;
+        for (int i = last - 1; i >= first; --i) {  // (D + U) z = D w
+          z[i] = previous =
+              z[i] + sweepRow<true>(value, inner_, diagonalAt_[i] + 1, upperEnd_[i], 0.0, z, i + 1, previous);
+          rz += r[i] * previous;
+        }
+        partialDot_[blockOf(first)] = rz;
+      });
     }
-    const float* value = scaled_.data();
-    forEachBlock([&](int first, int last) {
-      double previous = 0.0;              // the row solved last
-      for (int i = first; i < last; ++i)  // (D + L) w = r
-        z[i] = previous = sweepRow<false>(value, inner_, lowerBegin_[i], diagonalAt_[i],
-                                          r[i] * inverseDiagonal_[i], z, i - 1, previous);
-      for (int i = last - 1; i >= first; --i)  // (D + U) z = D w
-        z[i] = previous =
-            z[i] + sweepRow<true>(value, inner_, diagonalAt_[i] + 1, upperEnd_[i], 0.0, z, i + 1, previous);
-    });
+    double rz = 0.0;
+    for (double part : partialDot_) rz += part;
+    return rz;
   }
 
  private:
@@ -128,13 +138,21 @@ class BlockSymmetricGaussSeidel {
       });
     for (int colour = 1; colour >= 0; --colour)  // (D + U) z = D w
       forEachChunkOf(colour, [&](int first, int last) {
-        double previous = 0.0;
+        double previous = 0.0, rz = 0.0;
         for (int i = last - 1; i >= first; --i) {
           const double rhs = colour == 1 ? 0.0 : -others(i, z);
           z[i] = previous =
               z[i] + sweepRow<true>(value, inner_, diagonalAt_[i] + 1, upperEnd_[i], rhs, z, i + 1, previous);
+          rz += r[i] * previous;
         }
+        partialDot_[blockOf(first)] = rz;
       });
+  }
+
+  /// The block or chunk that starts at row `first`.
+  std::size_t blockOf(int first) const {
+    return static_cast<std::size_t>(std::lower_bound(blockStart_.begin(), blockStart_.end(), first) -
+                                    blockStart_.begin());
   }
 
   template <class F>
@@ -159,6 +177,7 @@ class BlockSymmetricGaussSeidel {
   std::vector<float> scaled_;  // A's entries, row i's times 1 / a_ii, rounded to float
   std::vector<double> inverseDiagonal_;
   bool coloured_ = false;
+  mutable std::vector<double> partialDot_;  // r . z of each block or chunk, from the last apply
 };
 
 }  // namespace mpscave::sim

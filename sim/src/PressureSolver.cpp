@@ -69,10 +69,9 @@ class ConjugateGradientSolver final : public PressureSolver {
       });
     }
     if (rr > threshold) {
-      preconditioner_.apply(r_, z_);
+      double rz = precondition();
       projectCoarse(deflate);
       forChunks(n, [&](Eigen::Index i) { p_[i] = z_[i] - coarseValue(deflate, i); });
-      double rz = dot(r_, z_);
       while (iteration < maxIterations_) {
         const double pq = chunkSum(n, [&](Eigen::Index i) {
           q_[i] = rowTimes(a, p_, i);
@@ -86,8 +85,7 @@ class ConjugateGradientSolver final : public PressureSolver {
         });
         ++iteration;
         if (!(rr > threshold)) break;
-        preconditioner_.apply(r_, z_);
-        const double rzNext = dot(r_, z_);
+        const double rzNext = precondition();
         const double beta = rzNext / rz;
         rz = rzNext;
         projectCoarse(deflate);
@@ -124,6 +122,15 @@ class ConjugateGradientSolver final : public PressureSolver {
     return parts;
   }
 
+  /// z = M^{-1} r; returns r . z (the Gauss-Seidel sums it in its backward sweep).
+  double precondition() {
+    if constexpr (std::is_same_v<Preconditioner, BlockSymmetricGaussSeidel>) {
+      return preconditioner_.apply(r_, z_);
+    } else {
+      preconditioner_.apply(r_, z_);
+      return dot(r_, z_);
+    }
+  }
   /// coarse_ := E^{-1} W^T z (the part of z that p must not have), or nothing without deflation.
   void projectCoarse(bool deflate) {
     if (!deflate) return;
