@@ -18,6 +18,7 @@
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "SparseKernels.hpp"
@@ -70,32 +71,44 @@ class BlockSymmetricGaussSeidel {
   /// Whether compute() chose the coloured sweeps (for tests and reports).
   bool coloured() const { return coloured_; }
 
-  /// z = M^{-1} r; returns r . z, summed in the backward sweeps as each z_i is final (the conjugate
-  /// gradient's next pass over r and z saved): per block or chunk, then the parts in row order, so the
-  /// sum does not depend on the thread count.
+  /// z = M^{-1} r; returns r . z (backward()).
   double apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
-    partialDot_.assign(blockStart_.size() - 1, 0.0);
+    sweepForward<false>(r, r, 0.0, z);
+    return backward(r, z);
+  }
+
+  /// The first half of apply(), (D + L) w = r, into z, with each r_i first made r_i - alpha q_i as the
+  /// sweep reaches it: the conjugate gradient's residual update, whose own pass over r and q (and x and p)
+  /// is saved. Returns r . r of the new residual, summed per block or chunk, then the parts in row order,
+  /// so that it does not depend on the thread count.
+  double forward(Eigen::VectorXd& r, const Eigen::VectorXd& q, double alpha, Eigen::VectorXd& z) const {
+    return sweepForward<true>(r, q, alpha, z);
+  }
+
+  /// The second half of apply(), (D + U) z = D w, on forward()'s w in z; returns r . z, summed as each z_i
+  /// becomes final (the conjugate gradient's pass over r and z saved).
+  double backward(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+    partial_.assign(blockStart_.size() - 1, 0.0);
+    const float* value = scaled_.data();
+    auto sweep = [&](int first, int last, auto afterOthers) {  // a std::bool_constant
+      double previous = 0.0, rz = 0.0;
+      for (int i = last - 1; i >= first; --i) {
+        double rhs = 0.0;
+        if constexpr (decltype(afterOthers)::value) rhs = -others(value, i, z);
+        z[i] = previous =
+            z[i] + sweepRow<true>(value, inner_, diagonalAt_[i] + 1, upperEnd_[i], rhs, z, i + 1, previous);
+        rz += r[i] * previous;
+      }
+      partial_[blockOf(first)] = rz;
+    };
     if (coloured_) {
-      applyColoured(r, z);
+      // In reverse order: the neighbouring chunks come before the even rows.
+      forEachChunkOf(1, [&](int first, int last) { sweep(first, last, std::false_type{}); });
+      forEachChunkOf(0, [&](int first, int last) { sweep(first, last, std::true_type{}); });
     } else {
-      const float* value = scaled_.data();
-      forEachBlock([&](int first, int last) {
-        double previous = 0.0;              // the row solved last
-        for (int i = first; i < last; ++i)  // (D + L) w = r
-          z[i] = previous = sweepRow<false>(value, inner_, lowerBegin_[i], diagonalAt_[i],
-                                            r[i] * inverseDiagonal_[i], z, i - 1, previous);
-        double rz = 0.0;
-        for (int i = last - 1; i >= first; --i) {  // (D + U) z = D w
-          z[i] = previous =
-              z[i] + sweepRow<true>(value, inner_, diagonalAt_[i] + 1, upperEnd_[i], 0.0, z, i + 1, previous);
-          rz += r[i] * previous;
-        }
-        partialDot_[blockOf(first)] = rz;
-      });
+      forEachBlock([&](int first, int last) { sweep(first, last, std::false_type{}); });
     }
-    double rz = 0.0;
-    for (double part : partialDot_) rz += part;
-    return rz;
+    return sumOfParts();
   }
 
  private:
@@ -116,37 +129,51 @@ class BlockSymmetricGaussSeidel {
     return std::all_of(ok.begin(), ok.end(), [](std::uint8_t v) { return v != 0; });
   }
 
-  /// The coloured sweeps. A row's entries: [outer, lowerBegin) in the chunk before, [lowerBegin,
-  /// diagonalAt) and (diagonalAt, upperEnd) in its own, [upperEnd, outer + 1) in the chunk after; the
-  /// neighbouring chunks are of the other colour: before an odd row in the forward sweep, after an even
-  /// one (so in the backward sweep, whose order is the reverse, they come before the even rows).
-  void applyColoured(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
+  /// forward() with kUpdate (R non-const), the plain forward sweep of apply() without (returns 0).
+  template <bool kUpdate, class R>
+  double sweepForward(R& r, const Eigen::VectorXd& q, double alpha, Eigen::VectorXd& z) const {
+    partial_.assign(blockStart_.size() - 1, 0.0);
     const float* value = scaled_.data();
-    auto others = [&](int i, const Eigen::VectorXd& v) {  // most rows have none (the chunk's inside)
-      if (lowerBegin_[i] == outer_[i] && upperEnd_[i] == outer_[i + 1]) return 0.0;
-      return sparseDot(value, inner_, outer_[i], lowerBegin_[i], v) +
-             sparseDot(value, inner_, upperEnd_[i], outer_[i + 1], v);
+    auto sweep = [&](int first, int last, auto afterOthers) {  // a std::bool_constant
+      double previous = 0.0, rr = 0.0;                         // previous: the row solved last
+      for (int i = first; i < last; ++i) {
+        double ri = r[i];
+        if constexpr (kUpdate) {
+          ri -= alpha * q[i];
+          r[i] = ri;
+          rr += ri * ri;
+        }
+        double rhs = ri * inverseDiagonal_[i];
+        if constexpr (decltype(afterOthers)::value) rhs -= others(value, i, z);
+        z[i] = previous =
+            sweepRow<false>(value, inner_, lowerBegin_[i], diagonalAt_[i], rhs, z, i - 1, previous);
+      }
+      partial_[blockOf(first)] = rr;
     };
-    for (int colour = 0; colour < 2; ++colour)  // (D + L) w = r
-      forEachChunkOf(colour, [&](int first, int last) {
-        double previous = 0.0;  // the row solved last
-        for (int i = first; i < last; ++i) {
-          const double rhs = r[i] * inverseDiagonal_[i] - (colour == 0 ? 0.0 : others(i, z));
-          z[i] = previous =
-              sweepRow<false>(value, inner_, lowerBegin_[i], diagonalAt_[i], rhs, z, i - 1, previous);
-        }
-      });
-    for (int colour = 1; colour >= 0; --colour)  // (D + U) z = D w
-      forEachChunkOf(colour, [&](int first, int last) {
-        double previous = 0.0, rz = 0.0;
-        for (int i = last - 1; i >= first; --i) {
-          const double rhs = colour == 1 ? 0.0 : -others(i, z);
-          z[i] = previous =
-              z[i] + sweepRow<true>(value, inner_, diagonalAt_[i] + 1, upperEnd_[i], rhs, z, i + 1, previous);
-          rz += r[i] * previous;
-        }
-        partialDot_[blockOf(first)] = rz;
-      });
+    if (coloured_) {
+      // The neighbouring chunks are of the other colour: before an odd row in the forward sweep.
+      forEachChunkOf(0, [&](int first, int last) { sweep(first, last, std::false_type{}); });
+      forEachChunkOf(1, [&](int first, int last) { sweep(first, last, std::true_type{}); });
+    } else {
+      forEachBlock([&](int first, int last) { sweep(first, last, std::false_type{}); });
+    }
+    return sumOfParts();
+  }
+
+  /// The coloured sweeps' couplings of row i to the chunks of the other colour. A row's entries: [outer,
+  /// lowerBegin) in the chunk before, [lowerBegin, diagonalAt) and (diagonalAt, upperEnd) in its own,
+  /// [upperEnd, outer + 1) in the chunk after. Most rows have none (the chunk's inside); without colours
+  /// they are the couplings the blocks drop.
+  double others(const float* value, int i, const Eigen::VectorXd& v) const {
+    if (lowerBegin_[i] == outer_[i] && upperEnd_[i] == outer_[i + 1]) return 0.0;
+    return sparseDot(value, inner_, outer_[i], lowerBegin_[i], v) +
+           sparseDot(value, inner_, upperEnd_[i], outer_[i + 1], v);
+  }
+
+  double sumOfParts() const {
+    double s = 0.0;
+    for (double part : partial_) s += part;
+    return s;
   }
 
   /// The block or chunk that starts at row `first`.
@@ -177,7 +204,7 @@ class BlockSymmetricGaussSeidel {
   std::vector<float> scaled_;  // A's entries, row i's times 1 / a_ii, rounded to float
   std::vector<double> inverseDiagonal_;
   bool coloured_ = false;
-  mutable std::vector<double> partialDot_;  // r . z of each block or chunk, from the last apply
+  mutable std::vector<double> partial_;  // each block's or chunk's part of the last sweep's sum
 };
 
 }  // namespace mpscave::sim

@@ -41,7 +41,7 @@ class ConjugateGradientSolver final : public PressureSolver {
       return report;
     }
     const auto setupStart = std::chrono::steady_clock::now();
-    if constexpr (std::is_same_v<Preconditioner, BlockSymmetricGaussSeidel>)
+    if constexpr (kGaussSeidel)
       preconditioner_.compute(a, blocksFor(n), chunksFor(n));
     else
       preconditioner_.compute(a, blocksFor(n));
@@ -78,18 +78,21 @@ class ConjugateGradientSolver final : public PressureSolver {
           return p_[i] * q_[i];
         });
         const double alpha = rz / pq;
-        rr = chunkSum(n, [&](Eigen::Index i) {
-          x[i] += alpha * p_[i];
-          r_[i] -= alpha * q_[i];
-          return r_[i] * r_[i];
-        });
         ++iteration;
-        if (!(rr > threshold)) break;
-        const double rzNext = precondition();
+        // r -= alpha q; x += alpha p follows in p's update (or below, at the end).
+        rr = updateResidual(alpha);
+        if (!(rr > threshold)) {
+          forChunks(n, [&](Eigen::Index i) { x[i] += alpha * p_[i]; });
+          break;
+        }
+        const double rzNext = finishPreconditioner();
         const double beta = rzNext / rz;
         rz = rzNext;
         projectCoarse(deflate);
-        forChunks(n, [&](Eigen::Index i) { p_[i] = z_[i] + beta * p_[i] - coarseValue(deflate, i); });
+        forChunks(n, [&](Eigen::Index i) {
+          x[i] += alpha * p_[i];
+          p_[i] = z_[i] + beta * p_[i] - coarseValue(deflate, i);
+        });
       }
     }
     report.iterations = iteration;
@@ -122,14 +125,43 @@ class ConjugateGradientSolver final : public PressureSolver {
     return parts;
   }
 
+  static constexpr bool kGaussSeidel = std::is_same_v<Preconditioner, BlockSymmetricGaussSeidel>;
+
   /// z = M^{-1} r; returns r . z (the Gauss-Seidel sums it in its backward sweep).
   double precondition() {
-    if constexpr (std::is_same_v<Preconditioner, BlockSymmetricGaussSeidel>) {
+    if constexpr (kGaussSeidel) {
       return preconditioner_.apply(r_, z_);
     } else {
       preconditioner_.apply(r_, z_);
       return dot(r_, z_);
     }
+  }
+  /// Whether r -= alpha q runs inside the Gauss-Seidel's forward sweep: with its coloured sweeps (8,000
+  /// rows and more), where that saves a pass over r and q an iteration, and on two threads a parallel
+  /// region (2D dam break, 16,000 fluid, one thread: the iterations 6.08-6.14 -> 5.79-5.88 ms a step). In
+  /// one block the sweep is bound by its own arithmetic and the separate pass costs less (4,800 fluid,
+  /// 6,000 rows: 2.14-2.19 -> 2.22-2.24 ms fused).
+  bool residualInSweep() const {
+    if constexpr (kGaussSeidel)
+      return preconditioner_.coloured();
+    else
+      return false;
+  }
+  /// r -= alpha q; returns r . r. Inside the sweep (residualInSweep()), finishPreconditioner() continues
+  /// it: the last iteration's half sweep is then wasted.
+  double updateResidual(double alpha) {
+    if constexpr (kGaussSeidel)
+      if (residualInSweep()) return preconditioner_.forward(r_, q_, alpha, z_);
+    return chunkSum(r_.size(), [&](Eigen::Index i) {
+      r_[i] -= alpha * q_[i];
+      return r_[i] * r_[i];
+    });
+  }
+  /// z = M^{-1} r after updateResidual(); returns r . z.
+  double finishPreconditioner() {
+    if constexpr (kGaussSeidel)
+      if (residualInSweep()) return preconditioner_.backward(r_, z_);
+    return precondition();
   }
   /// coarse_ := E^{-1} W^T z (the part of z that p must not have), or nothing without deflation.
   void projectCoarse(bool deflate) {
