@@ -79,20 +79,35 @@ class ConjugateGradientSolver final : public PressureSolver {
         });
         const double alpha = rz / pq;
         ++iteration;
-        // r -= alpha q; x += alpha p follows in p's update (or below, at the end).
-        rr = updateResidual(alpha);
-        if (!(rr > threshold)) {
-          forChunks(n, [&](Eigen::Index i) { x[i] += alpha * p_[i]; });
-          break;
+        double rzNext = 0.0;
+        if (residualInSweep()) {  // x += alpha p follows in p's update, or here at the end
+          if constexpr (kGaussSeidel) {
+            rr = preconditioner_.forward(r_, q_, alpha, z_);
+            if (!(rr > threshold)) {
+              forChunks(n, [&](Eigen::Index i) { x[i] += alpha * p_[i]; });
+              break;
+            }
+            rzNext = preconditioner_.backward(r_, z_);
+          }
+        } else {
+          rr = chunkSum(n, [&](Eigen::Index i) {
+            x[i] += alpha * p_[i];
+            r_[i] -= alpha * q_[i];
+            return r_[i] * r_[i];
+          });
+          if (!(rr > threshold)) break;
+          rzNext = precondition();
         }
-        const double rzNext = finishPreconditioner();
         const double beta = rzNext / rz;
         rz = rzNext;
         projectCoarse(deflate);
-        forChunks(n, [&](Eigen::Index i) {
-          x[i] += alpha * p_[i];
-          p_[i] = z_[i] + beta * p_[i] - coarseValue(deflate, i);
-        });
+        if (residualInSweep())
+          forChunks(n, [&](Eigen::Index i) {
+            x[i] += alpha * p_[i];
+            p_[i] = z_[i] + beta * p_[i] - coarseValue(deflate, i);
+          });
+        else
+          forChunks(n, [&](Eigen::Index i) { p_[i] = z_[i] + beta * p_[i] - coarseValue(deflate, i); });
       }
     }
     report.iterations = iteration;
@@ -139,29 +154,14 @@ class ConjugateGradientSolver final : public PressureSolver {
   /// Whether r -= alpha q runs inside the Gauss-Seidel's forward sweep: with its coloured sweeps (8,000
   /// rows and more), where that saves a pass over r and q an iteration, and on two threads a parallel
   /// region (2D dam break, 16,000 fluid, one thread: the iterations 6.08-6.14 -> 5.79-5.88 ms a step). In
-  /// one block the sweep is bound by its own arithmetic and the separate pass costs less (4,800 fluid,
-  /// 6,000 rows: 2.14-2.19 -> 2.22-2.24 ms fused).
+  /// one block the sweep is bound by its own arithmetic and the separate pass, with x's update, costs
+  /// less (4,800 fluid, 6,000 rows: 2.14-2.19 -> 2.22-2.24 ms fused; x's update moved to p's pass alone
+  /// cost 1-3 %).
   bool residualInSweep() const {
     if constexpr (kGaussSeidel)
       return preconditioner_.coloured();
     else
       return false;
-  }
-  /// r -= alpha q; returns r . r. Inside the sweep (residualInSweep()), finishPreconditioner() continues
-  /// it: the last iteration's half sweep is then wasted.
-  double updateResidual(double alpha) {
-    if constexpr (kGaussSeidel)
-      if (residualInSweep()) return preconditioner_.forward(r_, q_, alpha, z_);
-    return chunkSum(r_.size(), [&](Eigen::Index i) {
-      r_[i] -= alpha * q_[i];
-      return r_[i] * r_[i];
-    });
-  }
-  /// z = M^{-1} r after updateResidual(); returns r . z.
-  double finishPreconditioner() {
-    if constexpr (kGaussSeidel)
-      if (residualInSweep()) return preconditioner_.backward(r_, z_);
-    return precondition();
   }
   /// coarse_ := E^{-1} W^T z (the part of z that p must not have), or nothing without deflation.
   void projectCoarse(bool deflate) {
