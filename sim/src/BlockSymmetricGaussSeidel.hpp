@@ -101,13 +101,7 @@ class BlockSymmetricGaussSeidel {
       }
       partial_[blockOf(first)] = rz;
     };
-    if (coloured_) {
-      // In reverse order: the neighbouring chunks come before the even rows.
-      forEachChunkOf(1, [&](int first, int last) { sweep(first, last, std::false_type{}); });
-      forEachChunkOf(0, [&](int first, int last) { sweep(first, last, std::true_type{}); });
-    } else {
-      forEachBlock([&](int first, int last) { sweep(first, last, std::false_type{}); });
-    }
+    forEachPart(1, sweep);  // in reverse order: the neighbouring chunks come before the even rows
     return sumOfParts();
   }
 
@@ -150,13 +144,7 @@ class BlockSymmetricGaussSeidel {
       }
       partial_[blockOf(first)] = rr;
     };
-    if (coloured_) {
-      // The neighbouring chunks are of the other colour: before an odd row in the forward sweep.
-      forEachChunkOf(0, [&](int first, int last) { sweep(first, last, std::false_type{}); });
-      forEachChunkOf(1, [&](int first, int last) { sweep(first, last, std::true_type{}); });
-    } else {
-      forEachBlock([&](int first, int last) { sweep(first, last, std::false_type{}); });
-    }
+    forEachPart(0, sweep);  // the neighbouring chunks, of the other colour, come before an odd row
     return sumOfParts();
   }
 
@@ -180,6 +168,19 @@ class BlockSymmetricGaussSeidel {
   std::size_t blockOf(int first) const {
     return static_cast<std::size_t>(std::lower_bound(blockStart_.begin(), blockStart_.end(), first) -
                                     blockStart_.begin());
+  }
+
+  /// sweep(first, last, afterOthers) over the coloured chunks, those of colour `firstColour` first
+  /// (std::false_type: their couplings to the other colour are not yet solved) and then the others
+  /// (std::true_type), or over the blocks (std::false_type: their couplings outside are dropped).
+  template <class Sweep>
+  void forEachPart(int firstColour, Sweep&& sweep) const {
+    if (coloured_) {
+      forEachChunkOf(firstColour, [&](int first, int last) { sweep(first, last, std::false_type{}); });
+      forEachChunkOf(1 - firstColour, [&](int first, int last) { sweep(first, last, std::true_type{}); });
+    } else {
+      forEachBlock([&](int first, int last) { sweep(first, last, std::false_type{}); });
+    }
   }
 
   template <class F>
