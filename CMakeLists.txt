@@ -29,6 +29,7 @@ if(MPSCAVE_SANITIZE)
   add_compile_options(-fsanitize=${MPSCAVE_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${MPSCAVE_SANITIZE})
   if(MPSCAVE_SANITIZE MATCHES "thread")
+    set(MPSCAVE_TSAN ON)  # tests/CMakeLists.txt: the preset's ITT collector and longer test limits
     # TBB's headers announce spawns, task ends and waits to the ITT collector of tests/tsan.
     add_compile_definitions(TBB_USE_PROFILING_TOOLS=2)
   endif()

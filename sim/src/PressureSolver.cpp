@@ -72,6 +72,7 @@ class ConjugateGradientSolver final : public PressureSolver {
       double rz = precondition();
       projectCoarse(deflate);
       forChunks(n, [&](Eigen::Index i) { p_[i] = z_[i] - coarseValue(deflate, i); });
+      const bool inSweep = residualInSweep();
       while (iteration < maxIterations_) {
         const double pq = chunkSum(n, [&](Eigen::Index i) {
           q_[i] = rowTimes(a, p_, i);
@@ -80,7 +81,7 @@ class ConjugateGradientSolver final : public PressureSolver {
         const double alpha = rz / pq;
         ++iteration;
         double rzNext = 0.0;
-        if (residualInSweep()) {  // x += alpha p follows in p's update, or here at the end
+        if (inSweep) {  // x += alpha p follows in p's update, or here at the end
           if constexpr (kGaussSeidel) {
             rr = preconditioner_.forward(r_, q_, alpha, z_);
             if (!(rr > threshold)) {
@@ -101,13 +102,14 @@ class ConjugateGradientSolver final : public PressureSolver {
         const double beta = rzNext / rz;
         rz = rzNext;
         projectCoarse(deflate);
-        if (residualInSweep())
+        auto nextDirection = [&](Eigen::Index i) { p_[i] = z_[i] + beta * p_[i] - coarseValue(deflate, i); };
+        if (inSweep)
           forChunks(n, [&](Eigen::Index i) {
             x[i] += alpha * p_[i];
-            p_[i] = z_[i] + beta * p_[i] - coarseValue(deflate, i);
+            nextDirection(i);
           });
         else
-          forChunks(n, [&](Eigen::Index i) { p_[i] = z_[i] + beta * p_[i] - coarseValue(deflate, i); });
+          forChunks(n, nextDirection);
       }
     }
     report.iterations = iteration;
