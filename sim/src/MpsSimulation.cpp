@@ -20,6 +20,7 @@
 #include "mpscave/sim/Simulation.hpp"
 
 #include "Parallel.hpp"
+#include "SolidBoxes.hpp"
 
 namespace mpscave::sim {
 
@@ -280,18 +281,28 @@ class MpsSimulation final : public Simulation {
   /// The failure of a fluid particle at `x` outside the domain (or the grid), `when` after "left the
   /// domain" (empty, or " in the prediction,").
   [[noreturn]] void failLeftDomain(std::size_t i, const std::string& when, const Vec& x, double speed) const;
-  /// A fluid particle closer to a mesh's surface than the solid margin (a thin, fast sheet can pass
-  /// between wall particles, which only repel through pressure and collision) is put back on the margin
-  /// and loses its velocity into the solid.
+  /// A fluid particle that came closer to a solid's surface than its margin, or past it (a thin, fast
+  /// sheet can pass between wall particles, which only repel through pressure and collision; at a large
+  /// step a tank's corner particle can sink through its floor), is put back on the margin and loses its
+  /// velocity into the solid; once per axis, for corners. The margin is the tank's and obstacles' faces
+  /// themselves (water sits l0/2 in front of them, and the guard only stops what passes), the meshes'
+  /// kSolidMargin.
   void keepOutOfSolids(std::size_t i) {
-    const double margin = kSolidMargin * l0_;
-    const double phi = solidField_.value(x_[i]);
-    if (phi >= margin) return;
-    const Vec n = solidField_.normal(x_[i]);
-    if (n.isZero()) return;
-    x_[i] += (margin - phi) * n;
-    const double into = v_[i].dot(n);
-    if (into < 0) v_[i] -= (1.0 + scene_.restitution) * into * n;
+    for (int push = 0; push < Dim; ++push) {
+      Vec n = Vec::Zero();
+      double past = solidBoxes_.clear(x_[i]) ? -1.0 : -solidBoxes_.distance(x_[i], n);  // past the margin, m
+      if (!solidField_.empty()) {
+        const double mesh = kSolidMargin * l0_ - solidField_.value(x_[i]);
+        if (mesh > past) {
+          past = mesh;
+          n = solidField_.normal(x_[i]);
+        }
+      }
+      if (!(past > 0.0) || n.isZero()) return;
+      x_[i] += past * n;
+      const double into = v_[i].dot(n);
+      if (into < 0) v_[i] -= (1.0 + scene_.restitution) * into * n;
+    }
   }
   /// Particle i's velocity change from its collision with j (r = U*_j - U*_i), or zero: where the two
   /// are closer than the collision distance and approaching at U*, or came that close during the step
@@ -341,7 +352,7 @@ class MpsSimulation final : public Simulation {
   static constexpr double kMinCorrectionDeterminant = 0.3;
   /// Lattice sites closer than this (in l0) outside a mesh's surface are solid: the tank's convention
   /// (wall centres l0/2 behind the surface, water l0/2 in front) for surfaces between sites, and a layer
-  /// for thin parts.
+  /// for thin parts. Fluid is kept this far (in l0) from a mesh's surface (keepOutOfSolids).
   static constexpr double kSolidMargin = 0.25;
   /// The solid field's sample spacing, in l0.
   static constexpr double kSolidFieldSpacing = 0.5;
@@ -378,6 +389,7 @@ class MpsSimulation final : public Simulation {
   std::vector<double> inflowTravel_;  // per inflow: distance its newest layer has moved, m
   std::uint32_t nextId_ = 0;
   SolidField<Dim> solidField_;  // the meshes' distance, when the scene has meshes
+  SolidBoxes<Dim> solidBoxes_;  // the tank's and the box obstacles' distance
   Eigen::Vector3d latticeOrigin_ = Eigen::Vector3d::Zero();
 
   // Work arrays of one step.
@@ -445,6 +457,9 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
   generateParticles(solids);
   computeWallDensity();
   if (!solids.empty()) solidField_ = SolidField<Dim>(solids, scene.domain, kSolidFieldSpacing * l0_);
+  const Tank* tank = scene.tank ? &*scene.tank : nullptr;
+  solidBoxes_ =
+      SolidBoxes<Dim>(tank, tank ? (tank->wallLayers + tank->dummyLayers) * l0_ : 0.0, scene.obstacles);
 }
 
 template <int Dim>
@@ -554,16 +569,7 @@ void MpsSimulation<Dim>::generateParticles(const std::vector<SolidShape>& solids
   if (scene_.tank) {
     const Tank& t = *scene_.tank;
     const double thickness = (t.wallLayers + t.dummyLayers) * l0_;
-    auto isOpen = [&](int axis, bool upper) {
-      for (Side s : t.open) {
-        const int a = (s == Side::Left || s == Side::Right)   ? 0
-                      : (s == Side::Bottom || s == Side::Top) ? Dim - 1
-                                                              : 1;
-        const bool u = s == Side::Right || s == Side::Top || s == Side::Back;
-        if (a == axis && u == upper) return true;
-      }
-      return false;
-    };
+    auto isOpen = [&](int axis, bool upper) { return tankSideOpen(t, axis, upper, Dim); };
     forLattice(t.inner, thickness, [&](const Key& key, const Eigen::Vector3d& p) {
       double outward = 0.0;
       for (int a = 0; a < Dim; ++a) {
@@ -1213,7 +1219,7 @@ void MpsSimulation<Dim>::correct(double dt) {
     if (type_[i] != ParticleType::Fluid || driven_[i]) return;
     v_[i] = vStar_[i] + dv_[i];
     x_[i] = xStar_[i] + dt * dv_[i];
-    if (!solidField_.empty()) keepOutOfSolids(i);
+    if (!solidBoxes_.empty() || !solidField_.empty()) keepOutOfSolids(i);
   });
 }
 

@@ -241,28 +241,32 @@ StillWater3d stillWater3d(int wallLayers, int dummyLayers, double maxDt,
 
 // Walls of one layer (the second a dummy, as flood_room's meshes have): with the Laplacian radius at
 // 2.1 l0 the second layer's weight in the first fluid layer's equations is at most 0.05-0.2 of a
-// neighbour's, so the bottom pressure is that of two wall layers (measured 3,994 against 3,968 Pa); and
-// at the largest step the room scenes take at rest (0.02 s) the water stays inside the first wall layer
-// (the corner particles come 0.02 m past the walls' surface, 0.05 m is the layer's centre). Two wall
-// layers and one dummy layer do not hold it there: the four corner particles sink through the floor and
-// the run fails at 0.5 s.
-TEST(Hydrostatic, OneWallLayerIn3dGivesTheBottomPressureOfTwoAndHoldsTheWaterAtTheLargestStep) {
+// neighbour's, so the bottom pressure is that of two wall layers (measured 3,990 against 3,974 Pa). At
+// the largest step the room scenes take at rest (0.02 s) the four corner particles of either tank drift
+// into the corners and down; the solids' guard (keepOutOfSolids) holds them on the floor's surface.
+// Without it, with one wall layer they came 0.019 m past it (3,920 Pa at the bottom), and with two wall
+// layers and one dummy layer they sank through the floor and the run failed at 0.5 s.
+TEST(Hydrostatic, OneWallLayerIn3dGivesTheBottomPressureOfTwoAndBothHoldTheWaterAtTheLargestStep) {
   const StillWater3d two = stillWater3d(2, 1, 0.01);
   const StillWater3d one = stillWater3d(1, 2, 0.01);
   const StillWater3d oneLargeStep = stillWater3d(1, 2, 0.02);
-  ASSERT_TRUE(two.completed && one.completed && oneLargeStep.completed);
+  const StillWater3d twoLargeStep = stillWater3d(2, 1, 0.02);
+  ASSERT_TRUE(two.completed && one.completed && oneLargeStep.completed && twoLargeStep.completed);
   std::printf(
-      "3D still water, bottom layer pressure: two wall layers %.0f Pa, one %.0f Pa (%.0f Pa at 0.02 s); "
-      "deepest past the walls' surface %.3f, %.3f, %.3f m\n",
-      two.bottomPressure, one.bottomPressure, oneLargeStep.bottomPressure, two.deepest, one.deepest,
-      oneLargeStep.deepest);
+      "3D still water, bottom layer pressure: two wall layers %.0f Pa (%.0f Pa at 0.02 s), one %.0f Pa (%.0f "
+      "Pa at 0.02 s); deepest past the walls' surface %.3f, %.3f, %.3f, %.3f m\n",
+      two.bottomPressure, twoLargeStep.bottomPressure, one.bottomPressure, oneLargeStep.bottomPressure,
+      two.deepest, twoLargeStep.deepest, one.deepest, oneLargeStep.deepest);
   EXPECT_NEAR(one.bottomPressure / two.bottomPressure, 1.0, 0.015);
   EXPECT_NEAR(oneLargeStep.bottomPressure / two.bottomPressure, 1.0, 0.015);
-  EXPECT_EQ(two.outside + one.outside + oneLargeStep.outside, 0u);
+  EXPECT_NEAR(twoLargeStep.bottomPressure / two.bottomPressure, 1.0, 0.015);
+  EXPECT_EQ(two.outside + one.outside + oneLargeStep.outside + twoLargeStep.outside, 0u);
+  // No particle past the walls' surface (the guard's margin for tanks).
+  EXPECT_LE(std::max({two.deepest, one.deepest, oneLargeStep.deepest, twoLargeStep.deepest}), 1e-6f);
 }
 
 // Mirrored walls (the room scenes' model, README, Walls) with one wall and one dummy layer, as the rooms
-// have them: the bottom pressure of solved walls (measured 3,910 and 3,970 Pa against 3,968), and the water
+// have them: the bottom pressure of solved walls (measured 3,911 and 3,956 Pa against 3,974), and the water
 // stays inside the first wall layer at the largest step. Before the mirrored pressure was held at zero
 // above the water (the hydrostatic extrapolation gave the dry walls there a suction), the water crept up
 // the tank's walls and corners (43 particles above the surface's layer by 1.5 s).
