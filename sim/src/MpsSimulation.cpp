@@ -287,7 +287,7 @@ class MpsSimulation final : public Simulation {
   /// velocity into the solid; once per axis, for corners. The margin is the tank's and obstacles' faces
   /// themselves (water sits l0/2 in front of them, and the guard only stops what passes), the meshes'
   /// kSolidMargin.
-  void keepOutOfSolids(std::size_t i) {
+  [[gnu::noinline]] void keepOutOfSolids(std::size_t i) {
     for (int push = 0; push < Dim; ++push) {
       Vec n = Vec::Zero();
       double past = solidBoxes_.clear(x_[i]) ? -1.0 : -solidBoxes_.distance(x_[i], n);  // past the margin, m
@@ -1219,7 +1219,7 @@ void MpsSimulation<Dim>::correct(double dt) {
     if (type_[i] != ParticleType::Fluid || driven_[i]) return;
     v_[i] = vStar_[i] + dv_[i];
     x_[i] = xStar_[i] + dt * dv_[i];
-    if (!solidBoxes_.empty() || !solidField_.empty()) keepOutOfSolids(i);
+    if (!solidBoxes_.clear(x_[i]) || !solidField_.empty()) keepOutOfSolids(i);
   });
 }
 
