@@ -1,4 +1,4 @@
-// Dam break, 3D: runs 0.2 s without failure and conserves the particle count. Scene:
+// Dam break, 3D: runs 0.2 s without failure and keeps every particle in the tank. Scene:
 // assets/scenes/dam_break_3d.json at a coarser l0 to keep the test short.
 #include <gtest/gtest.h>
 
@@ -16,10 +16,16 @@ TEST(DamBreak3d, RunsWithoutFailureAndKeepsEveryParticle) {
   EXPECT_EQ(fluid, 10u * 10u * 20u);
   const RunSummary r = runSimulation(*sim, 0.2, {});
   EXPECT_NEAR(r.simulatedTime, 0.2, 1e-9);
+  // Every fluid particle finite and inside the tank (its one wall layer and the walls' guard hold it).
   const Snapshot s = sim->snapshot();
+  const Eigen::Vector3f lo = scene.tank->inner.min.cast<float>(), hi = scene.tank->inner.max.cast<float>();
   std::size_t inside = 0;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    if (s.types[i] == ParticleType::Fluid && s.positions[i].allFinite()) ++inside;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Eigen::Vector3f& x = s.positions[i];
+    if (s.types[i] == ParticleType::Fluid && x.allFinite() && (x.array() >= lo.array()).all() &&
+        (x.array() <= hi.array()).all())
+      ++inside;
+  }
   EXPECT_EQ(inside, fluid);
   const Diagnostics d = sim->diagnostics();
   EXPECT_GT(d.frontX, scene.fluid[0].box.max[0] + 0.05) << "the column must have collapsed";
