@@ -20,3 +20,16 @@ target_compile_definitions(mpscave_scene_tests PRIVATE MPSCAVE_BINARY="$<TARGET_
                                                        MPSCAVE_APP_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
 add_dependencies(mpscave_scene_tests mpscave)
 gtest_discover_tests(mpscave_scene_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${MPSCAVE_TEST_TIMEOUT})
+
+# scripts/plot-particles on a simulate output folder (it reads the VTU files itself). Needs Debian's
+# python3-matplotlib, which scripts/test installs.
+execute_process(COMMAND /usr/bin/python3 -c "import numpy, matplotlib" RESULT_VARIABLE MPSCAVE_PLOT_PYTHON
+                OUTPUT_QUIET ERROR_QUIET)
+if(MPSCAVE_PLOT_PYTHON EQUAL 0)
+  set(plot_dir ${CMAKE_CURRENT_BINARY_DIR}/plot_particles)
+  add_test(NAME Scripts.PlotParticlesDrawsASimulateOutput
+           COMMAND bash -c "rm -rf '${plot_dir}' && '$<TARGET_FILE:mpscave>' simulate '${MPSCAVE_ASSETS}/scenes/hydrostatic_2d.json' --until 0.05 --out '${plot_dir}' && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/scripts/plot-particles' '${plot_dir}' '${plot_dir}/frames.png' && test -s '${plot_dir}/frames.png'")
+  set_tests_properties(Scripts.PlotParticlesDrawsASimulateOutput PROPERTIES TIMEOUT ${MPSCAVE_TEST_TIMEOUT})
+else()
+  message(STATUS "python3-matplotlib not found: the scripts/plot-particles test is not added (scripts/test installs it)")
+endif()
