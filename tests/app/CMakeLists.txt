@@ -21,8 +21,9 @@ target_compile_definitions(mpscave_scene_tests PRIVATE MPSCAVE_BINARY="$<TARGET_
 add_dependencies(mpscave_scene_tests mpscave)
 gtest_discover_tests(mpscave_scene_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${MPSCAVE_TEST_TIMEOUT})
 
-# scripts/plot-particles on a simulate output folder (it reads the VTU files itself). Needs Debian's
-# python3-matplotlib, which scripts/test installs.
+# scripts/plot-particles on a simulate output folder (it reads the VTU files itself) and
+# scripts/plot-surface on a surface mesh. Both need Debian's python3-matplotlib, which scripts/test
+# installs.
 execute_process(COMMAND /usr/bin/python3 -c "import numpy, matplotlib" RESULT_VARIABLE MPSCAVE_PLOT_PYTHON
                 OUTPUT_QUIET ERROR_QUIET)
 if(MPSCAVE_PLOT_PYTHON EQUAL 0)
@@ -30,6 +31,11 @@ if(MPSCAVE_PLOT_PYTHON EQUAL 0)
   add_test(NAME Scripts.PlotParticlesDrawsASimulateOutput
            COMMAND bash -c "rm -rf '${plot_dir}' && '$<TARGET_FILE:mpscave>' simulate '${MPSCAVE_ASSETS}/scenes/hydrostatic_2d.json' --until 0.05 --out '${plot_dir}' && /usr/bin/python3 '${PROJECT_SOURCE_DIR}/scripts/plot-particles' '${plot_dir}' '${plot_dir}/frames.png' && test -s '${plot_dir}/frames.png'")
   set_tests_properties(Scripts.PlotParticlesDrawsASimulateOutput PROPERTIES TIMEOUT ${MPSCAVE_TEST_TIMEOUT})
+  # scripts/plot-surface on a mesh from `mpscave surface` (the 3D dam break's column at t = 0).
+  set(surface_dir ${CMAKE_CURRENT_BINARY_DIR}/plot_surface)
+  add_test(NAME Scripts.PlotSurfaceDrawsAMeshOfTheSurfaceCommand
+           COMMAND bash -c "rm -rf '${surface_dir}' && '$<TARGET_FILE:mpscave>' simulate '${MPSCAVE_ASSETS}/scenes/dam_break_3d.json' --until 0 --out '${surface_dir}' && '$<TARGET_FILE:mpscave>' surface '${surface_dir}/particles_00000.vtu' --out '${surface_dir}/column.ply' && '${PROJECT_SOURCE_DIR}/scripts/plot-surface' '${surface_dir}/column.ply' --out '${surface_dir}/column.png' && test -s '${surface_dir}/column.png'")
+  set_tests_properties(Scripts.PlotSurfaceDrawsAMeshOfTheSurfaceCommand PROPERTIES TIMEOUT ${MPSCAVE_TEST_TIMEOUT})
 else()
-  message(STATUS "python3-matplotlib not found: the scripts/plot-particles test is not added (scripts/test installs it)")
+  message(STATUS "python3-matplotlib not found: the tests of scripts/plot-particles and plot-surface are not added (scripts/test installs it)")
 endif()
