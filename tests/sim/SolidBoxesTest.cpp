@@ -93,12 +93,12 @@ TEST(SolidBoxes, OpenSidesHaveNoWall) {
   EXPECT_EQ(SolidBoxes<2>(nullptr, 0.0, {}).distance({0.5, 0.5}, n), std::numeric_limits<double>::infinity());
 }
 
-// The step's guard (keepOutOfSolids): a 2D column collapses onto a box obstacle, over it, and its
-// reflection runs up the near wall to 1 m, at Courant 0.5 (the room scenes' step). At every step no fluid
-// particle below the walls' rim is past a wall's surface or inside the obstacle. Without the guard a particle
-// went 1.4e-4 m into the obstacle at its upper front corner at t = 0.29 s (and, at other steps and outputs
-// tried, 0.16 l0 past the near wall in the run-up): wall particles hold water back only through pressure and
-// collisions.
+// The step's guard (keepOutOfSolids): a 2D column collapses onto a box obstacle, over it and back, at
+// Courant 0.5 (the room scenes' step). At every step no fluid particle below the walls' rim is past a
+// wall's surface or inside the obstacle. Without the guard a particle went 1.4e-4 m into the obstacle at
+// its upper front corner at t = 0.29 s (with outputs every 0.01 s, which cut the steps differently, 0.16
+// l0 past the near wall in the run-up; at Courant 0.2, 0.07 l0 into the obstacle): wall particles hold
+// water back only through pressure and collisions.
 TEST(SolidBoxes, TheStepKeepsWaterOutOfTankWallsAndObstacles) {
   const Scene scene = parseScene(R"({
     "format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.01,
