@@ -569,7 +569,7 @@ void MpsSimulation<Dim>::generateParticles(const std::vector<SolidShape>& solids
   if (scene_.tank) {
     const Tank& t = *scene_.tank;
     const double thickness = (t.wallLayers + t.dummyLayers) * l0_;
-    auto isOpen = [&](int axis, bool upper) { return tankSideOpen(t, axis, upper, Dim); };
+    auto isOpen = [&](int axis, bool upper) { return t.isOpen(axis, upper, Dim); };
     forLattice(t.inner, thickness, [&](const Key& key, const Eigen::Vector3d& p) {
       double outward = 0.0;
       for (int a = 0; a < Dim; ++a) {

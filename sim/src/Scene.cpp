@@ -786,10 +786,8 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
       Box t = s.tank->inner;
       const Eigen::Vector3d size = t.max - t.min;
       for (Side side : s.tank->open) {
-        const int axis = (side == Side::Left || side == Side::Right)   ? 0
-                         : (side == Side::Bottom || side == Side::Top) ? dim - 1
-                                                                       : 1;
-        const bool upper = side == Side::Right || side == Side::Top || side == Side::Back;
+        const int axis = sideAxis(side, dim);
+        const bool upper = sideIsUpper(side);
         (upper ? t.max : t.min)[axis] += (upper ? 1.0 : -1.0) * size[axis];
       }
       grow(t, wall);

@@ -20,19 +20,6 @@
 
 namespace mpscave::sim {
 
-/// Whether the tank has no wall on the lower (upper = false) or upper side of `axis` (0 = x; Dim - 1 =
-/// up, the bottom and top sides; 1 in 3D = y, front and back).
-inline bool tankSideOpen(const Tank& tank, int axis, bool upper, int dim) {
-  for (Side s : tank.open) {
-    const int a = (s == Side::Left || s == Side::Right)   ? 0
-                  : (s == Side::Bottom || s == Side::Top) ? dim - 1
-                                                          : 1;
-    const bool u = s == Side::Right || s == Side::Top || s == Side::Back;
-    if (a == axis && u == upper) return true;
-  }
-  return false;
-}
-
 template <int Dim>
 class SolidBoxes {
  public:
@@ -71,7 +58,7 @@ class SolidBoxes {
     if (tank) {
       hasTank_ = true;
       for (int a = 0; a < Dim; ++a) {
-        const bool openLow = tankSideOpen(*tank, a, false, Dim), openHigh = tankSideOpen(*tank, a, true, Dim);
+        const bool openLow = tank->isOpen(a, false, Dim), openHigh = tank->isOpen(a, true, Dim);
         cavity_.lo[a] = openLow ? -kOpen : tank->inner.min[a];
         cavity_.hi[a] = openHigh ? kOpen : tank->inner.max[a];
         outer_.lo[a] = tank->inner.min[a] - (openLow ? 0.0 : thickness);

@@ -28,6 +28,15 @@ enum class GradientScheme {
 /// bottom/top = z (z is up).
 enum class Side { Left, Right, Bottom, Top, Front, Back };
 
+/// The axis a side lies across (0 = x; dim - 1 = up, for bottom and top; 1 in 3D, for front and back).
+inline int sideAxis(Side s, int dim) {
+  return (s == Side::Left || s == Side::Right) ? 0 : (s == Side::Bottom || s == Side::Top) ? dim - 1 : 1;
+}
+/// Whether the side is the upper end of its axis (right, top, back).
+inline bool sideIsUpper(Side s) {
+  return s == Side::Right || s == Side::Top || s == Side::Back;
+}
+
 /// Axis-aligned box in metres; in 2D the third component is unused (0).
 struct Box {
   Eigen::Vector3d min = Eigen::Vector3d::Zero();
@@ -45,6 +54,12 @@ struct Tank {
   std::vector<Side> open;
   int wallLayers = 2;   ///< particles whose pressure is solved
   int dummyLayers = 2;  ///< particles that only complete the number density
+  /// Whether there is no wall at the lower (upper = false) or upper end of `axis`.
+  bool isOpen(int axis, bool upper, int dim) const {
+    for (Side s : open)
+      if (sideAxis(s, dim) == axis && sideIsUpper(s) == upper) return true;
+    return false;
+  }
 };
 
 /// Water entering the scene: particles emitted in layers at the upstream face of `zone` and driven at
