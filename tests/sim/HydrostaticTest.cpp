@@ -243,7 +243,8 @@ StillWater3d stillWater3d(int wallLayers, int dummyLayers, double maxDt,
 // 2.1 l0 the second layer's weight in the first fluid layer's equations is at most 0.05-0.2 of a
 // neighbour's, so the bottom pressure is that of two wall layers (measured 3,990 against 3,974 Pa). At
 // the largest step the room scenes take at rest (0.02 s) the four corner particles of either tank drift
-// into the corners and down; the solids' guard (keepOutOfSolids) holds them on the floor's surface.
+// into the corners and down (solved walls hold the water through its compression, which grows with the
+// step: README, Walls); the solids' guard (keepOutOfSolids) holds them on the floor's surface.
 // Without it, with one wall layer they came 0.019 m past it (3,920 Pa at the bottom), and with two wall
 // layers and one dummy layer they sank through the floor and the run failed at 0.5 s.
 TEST(Hydrostatic, OneWallLayerIn3dGivesTheBottomPressureOfTwoAndBothHoldTheWaterAtTheLargestStep) {
@@ -254,12 +255,17 @@ TEST(Hydrostatic, OneWallLayerIn3dGivesTheBottomPressureOfTwoAndBothHoldTheWater
   ASSERT_TRUE(two.completed && one.completed && oneLargeStep.completed && twoLargeStep.completed);
   std::printf(
       "3D still water, bottom layer pressure: two wall layers %.0f Pa (%.0f Pa at 0.02 s), one %.0f Pa (%.0f "
-      "Pa at 0.02 s); deepest past the walls' surface %.3f, %.3f, %.3f, %.3f m\n",
+      "Pa at 0.02 s); deepest past the walls' surface %.3f, %.3f, %.3f, %.3f m; the bottom layer sunk below "
+      "its lattice height (0.05 m) by %.4f, %.4f, %.4f, %.4f m\n",
       two.bottomPressure, twoLargeStep.bottomPressure, one.bottomPressure, oneLargeStep.bottomPressure,
-      two.deepest, twoLargeStep.deepest, one.deepest, oneLargeStep.deepest);
+      two.deepest, twoLargeStep.deepest, one.deepest, oneLargeStep.deepest, 0.05 - two.bottomHeight,
+      0.05 - twoLargeStep.bottomHeight, 0.05 - one.bottomHeight, 0.05 - oneLargeStep.bottomHeight);
   EXPECT_NEAR(one.bottomPressure / two.bottomPressure, 1.0, 0.015);
   EXPECT_NEAR(oneLargeStep.bottomPressure / two.bottomPressure, 1.0, 0.015);
   EXPECT_NEAR(twoLargeStep.bottomPressure / two.bottomPressure, 1.0, 0.015);
+  // The compression that carries the water's weight (README, Walls): at the still-water tests' step the
+  // bottom layer sits within 0.1 l0 of its lattice height (measured 0.006 m below it with either wall).
+  EXPECT_LT(std::max(0.05 - one.bottomHeight, 0.05 - two.bottomHeight), 0.01);
   EXPECT_EQ(two.outside + one.outside + oneLargeStep.outside + twoLargeStep.outside, 0u);
   // No particle past the walls' surface (the guard's margin for tanks).
   EXPECT_LE(std::max({two.deepest, one.deepest, oneLargeStep.deepest, twoLargeStep.deepest}), 1e-6f);
@@ -281,12 +287,17 @@ TEST(Hydrostatic, MirroredWallsGiveTheBottomPressureOfSolvedWallsAndHoldTheWater
       "3D still water, bottom layer pressure: solved walls %.0f Pa, mirrored %.0f Pa (%.0f Pa at 0.02 s); "
       "deepest past the walls' surface %.3f, %.3f m; highest above the still surface %.3f, %.3f m; the "
       "floor's wall layer shows %.0f Pa (hydrostatic below the bottom layer: %.0f Pa; solved walls %.0f "
-      "Pa)\n",
+      "Pa); the bottom layer sunk below its lattice height (0.05 m) by %.4f m, %.4f m at 0.02 s\n",
       solved.bottomPressure, mirrored.bottomPressure, mirroredLargeStep.bottomPressure, mirrored.deepest,
       mirroredLargeStep.deepest, mirrored.highest, mirroredLargeStep.highest, mirrored.floorPressure,
-      floorExpected, solved.floorPressure);
+      floorExpected, solved.floorPressure, 0.05 - mirrored.bottomHeight,
+      0.05 - mirroredLargeStep.bottomHeight);
   EXPECT_NEAR(mirrored.bottomPressure / solved.bottomPressure, 1.0, 0.02);
   EXPECT_NEAR(mirroredLargeStep.bottomPressure / solved.bottomPressure, 1.0, 0.02);
+  // Mirrored walls carry the weight without a compression: the bottom layer within 0.05 l0 of its lattice
+  // height at either step (measured 0.001 and 0.003 m above it).
+  EXPECT_LT(std::abs(0.05 - mirrored.bottomHeight), 0.005);
+  EXPECT_LT(std::abs(0.05 - mirroredLargeStep.bottomHeight), 0.005);
   EXPECT_EQ(mirrored.outside + mirroredLargeStep.outside, 0u);
   // No particle climbs a layer above the surface (the top layer's centres are at 0.45 m).
   EXPECT_LT(std::max(mirrored.highest, mirroredLargeStep.highest), 0.5f);
