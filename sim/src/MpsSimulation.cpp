@@ -458,8 +458,7 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
   computeWallDensity();
   if (!solids.empty()) solidField_ = SolidField<Dim>(solids, scene.domain, kSolidFieldSpacing * l0_);
   const Tank* tank = scene.tank ? &*scene.tank : nullptr;
-  solidBoxes_ =
-      SolidBoxes<Dim>(tank, tank ? (tank->wallLayers + tank->dummyLayers) * l0_ : 0.0, scene.obstacles);
+  solidBoxes_ = SolidBoxes<Dim>(tank, tank ? tank->solidLayers() * l0_ : 0.0, scene.obstacles);
 }
 
 template <int Dim>
@@ -487,8 +486,7 @@ void MpsSimulation<Dim>::checkSize(const std::vector<SolidShape>& solids, double
   // Lattice sites the generator visits (an upper bound on the particles): forLattice's ranges.
   double sites = 0.0;
   for (const auto& f : scene_.fluid) sites += span(f.box, 0.0, l0_, 3.0);
-  if (scene_.tank)
-    sites += span(scene_.tank->inner, (scene_.tank->wallLayers + scene_.tank->dummyLayers) * l0_, l0_, 3.0);
+  if (scene_.tank) sites += span(scene_.tank->inner, scene_.tank->solidLayers() * l0_, l0_, 3.0);
   for (const auto& o : scene_.obstacles) sites += span(o, 0.0, l0_, 3.0);
   for (const auto& shape : solids) sites += span(shape.bounds, 0.0, l0_, 3.0);
   if (sites > static_cast<double>(kMaxParticles))
@@ -568,20 +566,19 @@ void MpsSimulation<Dim>::generateParticles(const std::vector<SolidShape>& solids
   };
   if (scene_.tank) {
     const Tank& t = *scene_.tank;
-    const double thickness = (t.wallLayers + t.dummyLayers) * l0_;
-    auto isOpen = [&](int axis, bool upper) { return t.isOpen(axis, upper, Dim); };
+    const double thickness = t.solidLayers() * l0_;
     forLattice(t.inner, thickness, [&](const Key& key, const Eigen::Vector3d& p) {
       double outward = 0.0;
       for (int a = 0; a < Dim; ++a) {
         const double below = t.inner.min[a] - p[a], above = p[a] - t.inner.max[a];
-        if ((below > 0 && isOpen(a, false)) || (above > 0 && isOpen(a, true))) return;
+        if ((below > 0 && t.isOpen(a, false, Dim)) || (above > 0 && t.isOpen(a, true, Dim))) return;
         outward = std::max({outward, below, above});
       }
       if (outward <= 0.0) return;
       const int layer = static_cast<int>(std::ceil(outward / l0_ - 1e-9));
       if (layer <= t.wallLayers)
         addSolid(key, p, ParticleType::Wall);
-      else if (layer <= t.wallLayers + t.dummyLayers)
+      else if (layer <= t.solidLayers())
         addSolid(key, p, ParticleType::Dummy);
     });
   }

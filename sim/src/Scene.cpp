@@ -667,7 +667,7 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
     }
     t.wallLayers = r.integer("wall_layers");
     t.dummyLayers = r.integer("dummy_layers");
-    checkSolidLayers(s, t.wallLayers + t.dummyLayers, file, "/tank/dummy_layers");
+    checkSolidLayers(s, t.solidLayers(), file, "/tank/dummy_layers");
     s.tank = t;
   }
   auto forEach = [&](const char* key, const char* sectionName, auto&& f) {
@@ -782,7 +782,7 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
     for (const auto& f : s.fluid) grow(f.box, 0.0);
     for (const auto& o : s.obstacles) grow(o, 0.0);
     if (s.tank) {
-      const double wall = (s.tank->wallLayers + s.tank->dummyLayers + 1) * s.l0;
+      const double wall = (s.tank->solidLayers() + 1) * s.l0;
       Box t = s.tank->inner;
       const Eigen::Vector3d size = t.max - t.min;
       for (Side side : s.tank->open) {

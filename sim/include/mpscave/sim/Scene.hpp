@@ -54,6 +54,8 @@ struct Tank {
   std::vector<Side> open;
   int wallLayers = 2;   ///< particles whose pressure is solved
   int dummyLayers = 2;  ///< particles that only complete the number density
+  /// Layers of solid particles in all: the walls' thickness in l0.
+  int solidLayers() const { return wallLayers + dummyLayers; }
   /// Whether there is no wall at the lower (upper = false) or upper end of `axis`.
   bool isOpen(int axis, bool upper, int dim) const {
     for (Side s : open)
