@@ -10,6 +10,8 @@
 
 #include "mpscave/render/EglContext.hpp"
 
+#include "KeepDriversLoaded.hpp"
+
 namespace mpscave::render {
 
 struct EglContext::Impl {
@@ -96,6 +98,7 @@ std::string tryDisplay(EglContext::Impl& impl, EGLDisplay display, const std::st
     eglDestroyContext(display, context);
     return fail("eglMakeCurrent without a surface failed (" + eglErrorName(eglGetError()) + ")");
   }
+  keepGraphicsDriversLoaded();
   impl.display = display;
   impl.context = context;
   impl.config = config;

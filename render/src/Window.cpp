@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <mutex>
 
+#include "KeepDriversLoaded.hpp"
 #include "mpscave/render/EglContext.hpp"
 
 namespace mpscave::render {
@@ -91,6 +92,7 @@ std::unique_ptr<Window> Window::open(const WindowOptions& o) {
   if (!w) w = create(false);
   if (!w) throw GraphicsUnavailable("no window: glfwCreateWindow(" + std::to_string(o.width) + "x" +
                                     std::to_string(o.height) + ") failed: " + lastGlfwError());
+  keepGraphicsDriversLoaded();
   if (o.positioned && !o.fullscreen) glfwSetWindowPos(w, o.x, o.y);
   auto impl = std::make_unique<Impl>();
   impl->window = w;
@@ -229,6 +231,7 @@ std::unique_ptr<GlxContext> GlxContext::create() {
   if (!impl->window)
     throw GraphicsUnavailable("no GLX context: glfwCreateWindow with an OpenGL 4.5 core GLX context failed (" +
                               lastGlfwError() + ")");
+  keepGraphicsDriversLoaded();
   std::unique_ptr<GlxContext> c(new GlxContext(std::move(impl)));
   GLFWwindow* w = c->impl_->window;
   glfwMakeContextCurrent(w);
