@@ -24,7 +24,8 @@ inline Scene shippedScene(const std::string& name) {
 /// Rows of a CSV with '#' comments and a header line: pairs of the first two columns.
 inline std::vector<std::pair<double, double>> readCsvPairs(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open reference data " + path +
+  if (!in)
+    throw std::runtime_error("cannot open reference data " + path +
                              " (configure with -DMPSCAVE_SHARED_DATA=/path/to/shared/data)");
   std::vector<std::pair<double, double>> rows;
   std::string line;
