@@ -172,7 +172,9 @@ EglContext::NativeHandles EglContext::nativeHandles() const {
   h.display = impl_->display;
   h.config = impl_->config;
   h.context = impl_->context;
-  h.getProcAddress = reinterpret_cast<void (*(*)(const char*))()>(&eglGetProcAddress);
+  // With libepoxy, eglGetProcAddress names a function-pointer variable (epoxy_eglGetProcAddress): its
+  // value is the function; its address would be data, which a runtime calling it jumps into.
+  h.getProcAddress = eglGetProcAddress;  // no cast: &eglGetProcAddress would not compile
   return h;
 }
 

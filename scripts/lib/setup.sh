@@ -8,7 +8,7 @@ MPSCAVE_PACKAGES=(
   nlohmann-json3-dev libcli11-dev
   libopenvdb-dev libboost-dev libboost-iostreams-dev
   libepoxy-dev libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libpng-dev libassimp-dev
-  libglfw3-dev libx11-dev libxrandr-dev libglx-dev xvfb xauth xdotool zlib1g-dev libopenxr-dev
+  libglfw3-dev libx11-dev libxrandr-dev libglx-dev xvfb xauth xdotool zlib1g-dev libopenxr-dev openxr-layer-corevalidation
   libgtest-dev libbenchmark-dev
 )
 

@@ -99,11 +99,12 @@ TEST_F(OpenXr, FocusedSessionSubmitsBothEyesAsTheOffscreenHmdDrawsThem) {
                           runtime());
   ASSERT_EQ(live.code, 0) << live.output;
   const std::string events = text(dir_ / "xr" / "events.log");
-  for (const char* expected : {"extension XR_KHR_opengl_enable", "extension XR_MNDX_egl_enable", "session 1 egl",
-                               "space stage", "swapchain 320x336 srgb", "begin session", "state focused",
-                               "suggested /interaction_profiles/khr/simple_controller",
-                               "suggested /interaction_profiles/oculus/touch_controller", "request exit",
-                               "end session", "state exiting", "destroy session", "destroy instance"})
+  for (const char* expected :
+       {"extension XR_KHR_opengl_enable", "extension XR_MNDX_egl_enable", "egl shared context, OpenGL",
+        "session 1 egl", "space stage", "swapchain 320x336 srgb", "begin session", "state focused",
+        "suggested /interaction_profiles/khr/simple_controller",
+        "suggested /interaction_profiles/oculus/touch_controller", "request exit", "end session",
+        "state exiting", "destroy session", "destroy instance"})
     EXPECT_NE(events.find(expected), std::string::npos) << expected << " missing from\n" << events;
   const auto frames = lines(dir_ / "xr" / "frames.jsonl");
   ASSERT_GE(frames.size(), 5u);
@@ -225,4 +226,60 @@ TEST_F(OpenXr, ARuntimeWithoutTheEglBindingGetsAGlxContextOnTheXDisplay) {
   const Result none = run("play " + cache() + " --display " + openxr() + " --frames 3", "env -u DISPLAY " + runtime("no_egl"));
   EXPECT_EQ(none.code, 3) << none.output;
   EXPECT_NE(none.output.find("DISPLAY is unset"), std::string::npos) << none.output;
+}
+
+TEST_F(OpenXr, PlayAndRunPassTheKhronosCoreValidationLayer) {
+  // Debian's openxr-layer-corevalidation (1.0.20), enabled as a user would. Its messages go to a file; an
+  // error fails the test. The layer was built without XR_USE_PLATFORM_EGL, so it cannot parse the EGL
+  // binding and refuses xrCreateSession with it (VUID-XrSessionCreateInfo-next-next, without calling the
+  // runtime): the whole frame loop is validated through the GLX binding (under Xvfb), and the EGL path up
+  // to xrCreateSession.
+  const auto layer = [&](const std::string& name) {
+    return "XR_ENABLE_API_LAYERS=XR_APILAYER_LUNARG_core_validation XR_CORE_VALIDATION_FILE_NAME=" +
+           (dir_ / name).string() + " ";
+  };
+  const auto errors = [&](const std::string& name) {
+    std::vector<std::string> found;
+    std::ifstream in(dir_ / name);
+    for (std::string line; std::getline(in, line);)
+      if (line.find("VALID_ERROR") != std::string::npos) found.push_back(line);
+    return found;
+  };
+  const std::string glx = "xvfb-run -a -s '-screen 0 640x480x24' env ";
+  const Result play =
+      run("play " + cache() + " --display " + openxr() + " --frames 5 --out " + (dir_ / "play").string(),
+          glx + layer("play.txt") + runtime("no_egl"));
+  ASSERT_EQ(play.code, 0) << play.output;
+  EXPECT_NE(play.output.find("Core Validation output type"), std::string::npos) << "the layer did not load\n"
+                                                                                << play.output;
+  EXPECT_TRUE(errors("play.txt").empty()) << text(dir_ / "play.txt");
+  EXPECT_NE(text(dir_ / "xr" / "events.log").find("session 1 glx"), std::string::npos);
+
+  std::string scene = text(dir_ / "scene.json");
+  scene.replace(scene.find("\"end\": 0.01"), 11, "\"end\": 5.00");
+  std::ofstream(dir_ / "long.json") << scene;
+  const Result live = run("run " + (dir_ / "long.json").string() + " --display " + openxr() +
+                              " --frames 8 --out " + (dir_ / "run").string(),
+                          glx + layer("run.txt") + runtime("restart_at=3,loss_at=5,no_egl"));
+  ASSERT_EQ(live.code, 0) << live.output;
+  EXPECT_NE(live.output.find("scene restarted"), std::string::npos) << live.output;
+  EXPECT_TRUE(errors("run.txt").empty()) << text(dir_ / "run.txt");
+
+  // The EGL binding: everything up to xrCreateSession is clean; the layer's refusal of the binding it
+  // cannot parse is its only error, and mpscave reports it and exits 3 with nothing left behind.
+  const Result egl =
+      run("play " + cache() + " --display " + openxr() + " --frames 2", layer("egl.txt") + runtime());
+  EXPECT_NE(egl.output.find("Core Validation output type"), std::string::npos) << egl.output;
+  for (const auto& e : errors("egl.txt"))
+    EXPECT_TRUE(e.find("VUID-XrSessionCreateInfo-next-next") != std::string::npos ||
+                e.find("VUID-xrCreateSession-createInfo-parameter") != std::string::npos)
+        << e << "\n"
+        << text(dir_ / "egl.txt");
+  if (egl.code != 0) {
+    EXPECT_EQ(egl.code, 3) << egl.output;
+    EXPECT_NE(egl.output.find("xrCreateSession(EGL) failed: XR_ERROR_VALIDATION_FAILURE"), std::string::npos)
+        << egl.output;
+  }
+  EXPECT_EQ(egl.output.find("OpenXR-Loader"), std::string::npos) << "a handle outlived its instance\n"
+                                                                 << egl.output;
 }

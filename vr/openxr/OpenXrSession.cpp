@@ -292,6 +292,15 @@ struct OpenXrSession::Impl {
     state = XR_SESSION_STATE_UNKNOWN;
   }
 
+  /// The action set (a child of the instance), then the instance; both handles null afterwards. Every
+  /// path that ends the instance goes through here, so no handle outlives it.
+  void destroyInstance() {
+    if (actionSet != XR_NULL_HANDLE) xrDestroyActionSet(actionSet);
+    actionSet = XR_NULL_HANDLE;
+    if (instance != XR_NULL_HANDLE) xrDestroyInstance(instance);
+    instance = XR_NULL_HANDLE;
+  }
+
   void onState(XrSessionState s) {
     state = s;
     switch (s) {
@@ -338,8 +347,7 @@ OpenXrSession::OpenXrSession(const OpenXrSettings& settings) : impl_(std::make_u
   try {
     impl_->createInstance();
   } catch (...) {
-    if (impl_->instance != XR_NULL_HANDLE) xrDestroyInstance(impl_->instance);
-    impl_->instance = XR_NULL_HANDLE;
+    impl_->destroyInstance();
     throw;
   }
 }
@@ -352,16 +360,14 @@ void OpenXrSession::start(const OpenXrGraphics& graphics) {
     impl_->createSession();
   } catch (...) {
     impl_->destroySession();
-    if (impl_->instance != XR_NULL_HANDLE) xrDestroyInstance(impl_->instance);
-    impl_->instance = XR_NULL_HANDLE;
+    impl_->destroyInstance();
     throw;
   }
 }
 
 OpenXrSession::~OpenXrSession() {
   impl_->destroySession();
-  if (impl_->actionSet != XR_NULL_HANDLE) xrDestroyActionSet(impl_->actionSet);
-  if (impl_->instance != XR_NULL_HANDLE) xrDestroyInstance(impl_->instance);
+  impl_->destroyInstance();
 }
 
 bool OpenXrSession::update() {

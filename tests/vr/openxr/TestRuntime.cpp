@@ -1,7 +1,14 @@
 // A small OpenXR runtime for the tests (no HMD needed): the loader finds it through XR_RUNTIME_JSON and
 // negotiates with xrNegotiateLoaderRuntimeInterface; it implements the calls mpscave makes, with one
 // simulated HMD (head at 1.6 m in stage space, the fields of view of tests/vr/data/xr_test_hmd.json) and
-// swapchain images as GL textures in the application's EGL context.
+// swapchain images as GL textures.
+//
+// With the EGL binding (XR_MNDX_egl_enable) it does what a real runtime's EGL path does (Monado's
+// oxr_session_gfx_egl.c and comp_egl_client.c): every EGL and GL function it calls is looked up through
+// the application's getProcAddress, it checks the context's client API, creates a GL context of its own
+// shared with the application's, and does its own GL work (swapchain images, reading a submitted image)
+// in that context, saving and restoring the application's current context around it. A null pointer or a
+// failed call fails xrCreateSession. With the GLX binding it works in the application's current context.
 //
 // What it saw goes to $MPSCAVE_TEST_XR_OUT: events.log (one line per call of interest and state change),
 // frames.jsonl (one line per xrEndFrame: layers, views, poses, fields of view) and the eye images each
@@ -36,6 +43,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace {
@@ -75,6 +83,38 @@ struct Script {
   bool noStage = false, failInstance = false, noEgl = false;
 };
 
+// The GL functions the runtime calls: from the application's getProcAddress (EGL binding) or from epoxy
+// (GLX binding).
+struct GlFunctions {
+  PFNGLGENTEXTURESPROC genTextures = nullptr;
+  PFNGLDELETETEXTURESPROC deleteTextures = nullptr;
+  PFNGLBINDTEXTUREPROC bindTexture = nullptr;
+  PFNGLTEXSTORAGE2DPROC texStorage2D = nullptr;
+  PFNGLGETTEXIMAGEPROC getTexImage = nullptr;
+  PFNGLPIXELSTOREIPROC pixelStorei = nullptr;
+  PFNGLBINDBUFFERPROC bindBuffer = nullptr;
+  PFNGLGETERRORPROC getError = nullptr;
+  PFNGLFINISHPROC finish = nullptr;
+  PFNGLGETSTRINGPROC getString = nullptr;
+};
+
+// The application's EGL objects and the runtime's own context shared with them.
+struct EglSide {
+  EGLDisplay display = EGL_NO_DISPLAY;
+  EGLConfig config = nullptr;
+  EGLContext appContext = EGL_NO_CONTEXT;
+  EGLContext own = EGL_NO_CONTEXT;
+  PFNEGLGETERRORPROC getError = nullptr;
+  PFNEGLQUERYCONTEXTPROC queryContext = nullptr;
+  PFNEGLQUERYSTRINGPROC queryString = nullptr;
+  PFNEGLGETCURRENTDISPLAYPROC getCurrentDisplay = nullptr;
+  PFNEGLGETCURRENTCONTEXTPROC getCurrentContext = nullptr;
+  PFNEGLGETCURRENTSURFACEPROC getCurrentSurface = nullptr;
+  PFNEGLMAKECURRENTPROC makeCurrent = nullptr;
+  PFNEGLCREATECONTEXTPROC createContext = nullptr;
+  PFNEGLDESTROYCONTEXTPROC destroyContext = nullptr;
+};
+
 struct Runtime {
   Script script;
   std::string out;
@@ -95,6 +135,9 @@ struct Runtime {
   std::vector<std::string> pathNames{""};
   std::map<uint64_t, std::string> actions;  // handle -> name
   std::vector<std::string> suggestedProfiles;
+  bool egl = false;  // the session's binding
+  EglSide eglSide;
+  GlFunctions gl;
 };
 
 Runtime& rt() {
@@ -104,6 +147,124 @@ Runtime& rt() {
 
 void log(const std::string& line) {
   if (rt().events.is_open()) rt().events << line << std::endl;
+}
+
+// Runs `work` in the runtime's own context (EGL binding), restoring whatever was current before, as
+// Monado's eglutils_context_save/restore do; with the GLX binding, in the current context. False when
+// a context switch failed.
+template <class Work>
+bool inRuntimeContext(Work&& work) {
+  Runtime& r = rt();
+  if (!r.egl) {
+    work();
+    return true;
+  }
+  EglSide& e = r.eglSide;
+  const EGLDisplay display = e.getCurrentDisplay();
+  const EGLContext context = e.getCurrentContext();
+  const EGLSurface draw = e.getCurrentSurface(EGL_DRAW), read = e.getCurrentSurface(EGL_READ);
+  if (!e.makeCurrent(e.display, EGL_NO_SURFACE, EGL_NO_SURFACE, e.own)) {
+    log("egl: eglMakeCurrent(runtime context) failed");
+    return false;
+  }
+  work();
+  const bool restored = display == EGL_NO_DISPLAY
+                            ? e.makeCurrent(e.display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT)
+                            : e.makeCurrent(display, draw, read, context);
+  if (!restored) log("egl: restoring the application's context failed");
+  return restored;
+}
+
+// Sets up the EGL binding as a real runtime does; on failure logs why and returns false.
+bool bindEgl(const XrGraphicsBindingEGLMNDX& binding) {
+  Runtime& r = rt();
+  auto fail = [](const std::string& why) {
+    log("egl binding refused: " + why);
+    return false;
+  };
+  if (!binding.getProcAddress) return fail("getProcAddress is null");
+  if (!binding.display || !binding.context) return fail("no display or context");
+  EglSide e;
+  e.display = binding.display;
+  e.config = binding.config;
+  e.appContext = binding.context;
+  bool missing = false;
+  std::string missingNames;
+  auto load = [&](auto& pointer, const char* name) {
+    pointer = reinterpret_cast<std::remove_reference_t<decltype(pointer)>>(binding.getProcAddress(name));
+    if (!pointer) {
+      missing = true;
+      missingNames += std::string(" ") + name;
+    }
+  };
+  load(e.getError, "eglGetError");
+  load(e.queryContext, "eglQueryContext");
+  load(e.queryString, "eglQueryString");
+  load(e.getCurrentDisplay, "eglGetCurrentDisplay");
+  load(e.getCurrentContext, "eglGetCurrentContext");
+  load(e.getCurrentSurface, "eglGetCurrentSurface");
+  load(e.makeCurrent, "eglMakeCurrent");
+  load(e.createContext, "eglCreateContext");
+  load(e.destroyContext, "eglDestroyContext");
+  GlFunctions gl;
+  load(gl.genTextures, "glGenTextures");
+  load(gl.deleteTextures, "glDeleteTextures");
+  load(gl.bindTexture, "glBindTexture");
+  load(gl.texStorage2D, "glTexStorage2D");
+  load(gl.getTexImage, "glGetTexImage");
+  load(gl.pixelStorei, "glPixelStorei");
+  load(gl.bindBuffer, "glBindBuffer");
+  load(gl.getError, "glGetError");
+  load(gl.finish, "glFinish");
+  load(gl.getString, "glGetString");
+  if (missing) return fail("getProcAddress gave null for" + missingNames);
+  if (e.getCurrentContext() != e.appContext) return fail("the binding's context is not current");
+  EGLint api = 0;
+  if (!e.queryContext(e.display, e.appContext, EGL_CONTEXT_CLIENT_TYPE, &api))
+    return fail("eglQueryContext(EGL_CONTEXT_CLIENT_TYPE) failed, error " + std::to_string(e.getError()));
+  if (api != EGL_OPENGL_API)
+    return fail("the context is not an OpenGL context (client type " + std::to_string(api) + ")");
+  if (!e.config) {
+    const char* extensions = e.queryString(e.display, EGL_EXTENSIONS);
+    if (!extensions || !std::strstr(extensions, "EGL_KHR_no_config_context"))
+      return fail("no EGLConfig and no EGL_KHR_no_config_context");
+  }
+  // A context of the runtime's own, sharing the application's objects (OpenGL 3.3 core is enough).
+  const EGLint attributes[] = {EGL_CONTEXT_MAJOR_VERSION,
+                               3,
+                               EGL_CONTEXT_MINOR_VERSION,
+                               3,
+                               EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                               EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                               EGL_NONE};
+  e.own = e.createContext(e.display, e.config, e.appContext, attributes);
+  if (e.own == EGL_NO_CONTEXT)
+    return fail("eglCreateContext(shared with the application's) failed, error " +
+                std::to_string(e.getError()));
+  r.egl = true;
+  r.eglSide = e;
+  r.gl = gl;
+  std::string version;
+  const bool switched = inRuntimeContext([&] {
+    const GLubyte* v = r.gl.getString(GL_VERSION);
+    version = v ? reinterpret_cast<const char*>(v) : "";
+  });
+  if (!switched || version.empty() || e.getCurrentContext() != e.appContext) {
+    e.destroyContext(e.display, e.own);
+    r.egl = false;
+    return fail(!switched         ? "switching to the runtime's context failed"
+                : version.empty() ? "glGetString(GL_VERSION) gave null in the runtime's context"
+                                  : "the application's context was not restored");
+  }
+  log("egl shared context, OpenGL " + version);
+  return true;
+}
+
+void bindGlx() {
+  Runtime& r = rt();
+  r.egl = false;
+  r.gl = {glGenTextures, glDeleteTextures, glBindTexture, glTexStorage2D, glGetTexImage,
+          glPixelStorei, glBindBuffer,     glGetError,    glFinish,       glGetString};
 }
 
 const char* stateName(XrSessionState s) {
@@ -368,14 +529,15 @@ XrResult XRAPI_CALL createSession(XrInstance, const XrSessionCreateInfo* info, X
   const auto* base = static_cast<const XrBaseInStructure*>(info->next);
   std::string binding;
   if (base && base->type == XR_TYPE_GRAPHICS_BINDING_EGL_MNDX && !r.script.noEgl) {
-    const auto* egl = static_cast<const XrGraphicsBindingEGLMNDX*>(info->next);
-    if (!egl->display || !egl->context || eglGetCurrentContext() != egl->context) return XR_ERROR_GRAPHICS_DEVICE_INVALID;
+    if (!bindEgl(*static_cast<const XrGraphicsBindingEGLMNDX*>(info->next)))
+      return XR_ERROR_GRAPHICS_DEVICE_INVALID;
     binding = "egl";
   } else if (base && base->type == XR_TYPE_GRAPHICS_BINDING_OPENGL_XLIB_KHR) {
     const auto* glx = static_cast<const XrGraphicsBindingOpenGLXlibKHR*>(info->next);
     if (!glx->xDisplay || !glx->glxContext || glXGetCurrentContext() != glx->glxContext ||
         glXGetCurrentDrawable() != glx->glxDrawable || glx->visualid == 0 || !glx->glxFBConfig)
       return XR_ERROR_GRAPHICS_DEVICE_INVALID;
+    bindGlx();
     binding = "glx";
   } else {
     return XR_ERROR_GRAPHICS_DEVICE_INVALID;
@@ -392,7 +554,12 @@ XrResult XRAPI_CALL createSession(XrInstance, const XrSessionCreateInfo* info, X
 
 XrResult XRAPI_CALL destroySession(XrSession) {
   Runtime& r = rt();
-  for (auto& [h, s] : r.swapchains) glDeleteTextures(static_cast<GLsizei>(s.textures.size()), s.textures.data());
+  inRuntimeContext([&] {
+    for (auto& [h, s] : r.swapchains)
+      r.gl.deleteTextures(static_cast<GLsizei>(s.textures.size()), s.textures.data());
+  });
+  if (r.egl) r.eglSide.destroyContext(r.eglSide.display, r.eglSide.own);
+  r.egl = false;
   r.swapchains.clear();
   r.spaces.clear();
   r.session = false;
@@ -458,13 +625,19 @@ XrResult XRAPI_CALL createSwapchain(XrSession, const XrSwapchainCreateInfo* info
   s.height = static_cast<int>(info->height);
   s.format = info->format;
   s.textures.resize(3);
-  glGenTextures(3, s.textures.data());
-  for (GLuint t : s.textures) {
-    glBindTexture(GL_TEXTURE_2D, t);
-    glTexStorage2D(GL_TEXTURE_2D, 1, static_cast<GLenum>(info->format), s.width, s.height);
-  }
-  glBindTexture(GL_TEXTURE_2D, 0);
-  if (glGetError() != GL_NO_ERROR) return XR_ERROR_RUNTIME_FAILURE;
+  const GlFunctions& gl = rt().gl;
+  GLenum error = GL_NO_ERROR;
+  const bool switched = inRuntimeContext([&] {
+    gl.genTextures(3, s.textures.data());
+    for (GLuint t : s.textures) {
+      gl.bindTexture(GL_TEXTURE_2D, t);
+      gl.texStorage2D(GL_TEXTURE_2D, 1, static_cast<GLenum>(info->format), s.width, s.height);
+    }
+    gl.bindTexture(GL_TEXTURE_2D, 0);
+    error = gl.getError();
+    gl.finish();  // the images exist before the application's context uses them
+  });
+  if (!switched || error != GL_NO_ERROR) return XR_ERROR_RUNTIME_FAILURE;
   const uint64_t h = rt().nextHandle++ + 0x4000;
   rt().swapchains[h] = s;
   log("swapchain " + std::to_string(s.width) + "x" + std::to_string(s.height) +
@@ -481,7 +654,8 @@ Swapchain* swapchainOf(XrSwapchain h) {
 XrResult XRAPI_CALL destroySwapchain(XrSwapchain h) {
   Swapchain* s = swapchainOf(h);
   if (!s) return XR_ERROR_HANDLE_INVALID;
-  glDeleteTextures(static_cast<GLsizei>(s->textures.size()), s->textures.data());
+  inRuntimeContext(
+      [&] { rt().gl.deleteTextures(static_cast<GLsizei>(s->textures.size()), s->textures.data()); });
   rt().swapchains.erase(reinterpret_cast<uintptr_t>(h));
   return XR_SUCCESS;
 }
@@ -596,12 +770,18 @@ XrResult XRAPI_CALL endFrame(XrSession, const XrFrameEndInfo* info) {
            << view.subImage.imageRect.extent.height << "],\"released\":" << (s ? s->lastReleased : -2) << "}";
       if (s && s->lastReleased >= 0 && !r.out.empty()) {
         // What the compositor would show: the released image's bytes (sRGB-encoded in an sRGB texture).
+        // Read in the runtime's own context (EGL), after the application's commands have finished.
         std::vector<unsigned char> pixels(static_cast<std::size_t>(s->width) * s->height * 4);
-        glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
-        glBindTexture(GL_TEXTURE_2D, s->textures[static_cast<std::size_t>(s->lastReleased)]);
-        glPixelStorei(GL_PACK_ALIGNMENT, 1);
-        glGetTexImage(GL_TEXTURE_2D, 0, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
-        glBindTexture(GL_TEXTURE_2D, 0);
+        const GlFunctions& gl = r.gl;
+        gl.finish();
+        if (!inRuntimeContext([&] {
+              gl.bindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+              gl.bindTexture(GL_TEXTURE_2D, s->textures[static_cast<std::size_t>(s->lastReleased)]);
+              gl.pixelStorei(GL_PACK_ALIGNMENT, 1);
+              gl.getTexImage(GL_TEXTURE_2D, 0, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
+              gl.bindTexture(GL_TEXTURE_2D, 0);
+            }))
+          return XR_ERROR_RUNTIME_FAILURE;
         char name[64];
         std::snprintf(name, sizeof name, "/frame_%05lld_%s.rgba", static_cast<long long>(r.frame), v == 0 ? "left" : "right");
         std::ofstream(r.out + name, std::ios::binary).write(reinterpret_cast<const char*>(pixels.data()),
