@@ -9,6 +9,7 @@
 // last inflow stops, when they hold the most water. The table gives the fluid particles at both ends.
 //
 //   mpscave_bench_scenes [--seconds 0.2] [--from T] [--threads 2] [--fps 30] [--only NAME]
+//   [--walls particles,distance] [--l0 0.08]
 
 #include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
@@ -44,12 +45,12 @@ struct Window {
 
 /// One run over the window.
 struct Measured {
-  double factor = 0.0;     ///< simulated seconds per wall second
-  long frames = 0;         ///< frame times passed (snapshots published)
-  long surfaces = 0;       ///< surfaces made
-  long steps = 0;          ///< steps taken in the window
-  double msPerStep = 0.0;  ///< wall ms per step
-  double surfaceMs = 0.0;  ///< mean ms per surface, when made
+  double factor = 0.0;                ///< simulated seconds per wall second
+  long frames = 0;                    ///< frame times passed (snapshots published)
+  long surfaces = 0;                  ///< surfaces made
+  long steps = 0;                     ///< steps taken in the window
+  double msPerStep = 0.0;             ///< wall ms per step
+  double surfaceMs = 0.0;             ///< mean ms per surface, when made
   render::SurfaceTimes surfaceSplit;  ///< mean ms per surface in each stage
   double snapshotMs = 0.0;            ///< mean ms per snapshot taken for a surface (in surfaceMs)
   double relisted = 0.0;              ///< particles listed again after the collisions / all particles, summed
@@ -198,8 +199,17 @@ int main(int argc, char** argv) {
                  "Pressure solvers to run each scene with, one after the other (default: the scene's own)")
       ->delimiter(',')
       ->check(CLI::IsMember(sim::solverWords()));
+  std::vector<std::string> walls;
+  app.add_option("--walls", walls,
+                 "Wall models to run each scene with, one after the other: particles, distance (default: the "
+                 "scene's own)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"particles", "distance"}));
+  double l0 = 0.0;
+  app.add_option("--l0", l0, "Particle spacing instead of the scene's (m)")->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   if (solvers.empty()) solvers.emplace_back();
+  if (walls.empty()) walls.emplace_back();
   tbb::global_control control(tbb::global_control::max_allowed_parallelism,
                               static_cast<std::size_t>(threads));
   std::vector<std::filesystem::path> files;
@@ -216,36 +226,42 @@ int main(int argc, char** argv) {
               "dim", "l0 (m)", "window (s)", "fluid", "steps/sim s", "ms/step", "sim s/wall s",
               "+surface s/wall s", "surface ms", "threads s/wall s", "surfaces", "live?");
   for (const auto& f : files)
-    for (const std::string& solver : solvers) {
-      sim::Scene scene = sim::loadScene(f.string());
-      if (!solver.empty()) scene.solver = sim::solverKindFromWord(solver);
-      const app::SceneGeometry geometry = app::loadSceneGeometry(scene);
-      double start = from;
-      if (start < 0) {
-        start = 0.0;
-        for (const auto& in : scene.inflows)
-          start = std::max(start, std::min(in.end, scene.endTime) - seconds);
+    for (const std::string& solver : solvers)
+      for (const std::string& wall : walls) {
+        sim::Scene scene = sim::loadScene(f.string());
+        if (!solver.empty()) scene.solver = sim::solverKindFromWord(solver);
+        if (!wall.empty())
+          scene.walls = wall == "distance" ? sim::WallModel::Distance : sim::WallModel::Particles;
+        if (l0 > 0.0) scene.l0 = l0;
+        const app::SceneGeometry geometry = app::loadSceneGeometry(scene);
+        double start = from;
+        if (start < 0) {
+          start = 0.0;
+          for (const auto& in : scene.inflows)
+            start = std::max(start, std::min(in.end, scene.endTime) - seconds);
+        }
+        Window w;
+        w.until = std::min(scene.endTime, start + seconds);
+        w.from = std::max(0.0, w.until - seconds);
+        const Measured alone = measure(scene, geometry, w, fps, false);
+        const Measured withSurface = measure(scene, geometry, w, fps, true);
+        const Measured threaded = measureThreaded(scene, geometry, w, fps);
+        const std::string window =
+            std::to_string(w.from).substr(0, 4) + "-" + std::to_string(w.until).substr(0, 4);
+        const std::string fluid = w.fluidFrom == w.fluidUntil
+                                      ? std::to_string(w.fluidFrom)
+                                      : std::to_string(w.fluidFrom) + "-" + std::to_string(w.fluidUntil);
+        const std::string meshed = std::to_string(threaded.surfaces) + "/" + std::to_string(threaded.frames);
+        const std::string label =
+            f.stem().string() + (scene.walls == sim::WallModel::Distance ? "/dist" : "");
+        std::printf("%-16s %-11s %4d %8.4g %13s %14s %12.0f %8.2f %14.3f %17.3f %10.1f %16.3f %12s  %s\n",
+                    label.c_str(), sim::toString(scene.solver), scene.dimension, scene.l0, window.c_str(),
+                    fluid.c_str(), static_cast<double>(alone.steps) / (w.until - w.from), alone.msPerStep,
+                    alone.factor, withSurface.factor, withSurface.surfaceMs, threaded.factor, meshed.c_str(),
+                    withSurface.factor >= 1.0 ? "yes" : "no: bake and play");
+        std::fflush(stdout);
+        splits.push_back({label + " " + sim::toString(scene.solver), alone, withSurface});
       }
-      Window w;
-      w.until = std::min(scene.endTime, start + seconds);
-      w.from = std::max(0.0, w.until - seconds);
-      const Measured alone = measure(scene, geometry, w, fps, false);
-      const Measured withSurface = measure(scene, geometry, w, fps, true);
-      const Measured threaded = measureThreaded(scene, geometry, w, fps);
-      const std::string window =
-          std::to_string(w.from).substr(0, 4) + "-" + std::to_string(w.until).substr(0, 4);
-      const std::string fluid = w.fluidFrom == w.fluidUntil
-                                    ? std::to_string(w.fluidFrom)
-                                    : std::to_string(w.fluidFrom) + "-" + std::to_string(w.fluidUntil);
-      const std::string meshed = std::to_string(threaded.surfaces) + "/" + std::to_string(threaded.frames);
-      std::printf("%-16s %-11s %4d %8.4g %13s %14s %12.0f %8.2f %14.3f %17.3f %10.1f %16.3f %12s  %s\n",
-                  f.stem().string().c_str(), sim::toString(scene.solver), scene.dimension, scene.l0,
-                  window.c_str(), fluid.c_str(), static_cast<double>(alone.steps) / (w.until - w.from),
-                  alone.msPerStep, alone.factor, withSurface.factor, withSurface.surfaceMs, threaded.factor,
-                  meshed.c_str(), withSurface.factor >= 1.0 ? "yes" : "no: bake and play");
-      std::fflush(stdout);
-      splits.push_back({f.stem().string() + " " + sim::toString(scene.solver), alone, withSurface});
-    }
   // Where a step's time goes (the simulation alone) and a surface's (ms per surface by stage): what to
   // speed up for a scene that is not live.
   std::printf("\n%-28s %8s %8s |", "ms per step, by phase", "ms/step", "relisted");

@@ -1,7 +1,7 @@
 // Simulation speed: ms per step, particle-steps per second and the time per phase, for the 2D and 3D
 // dam breaks at several resolutions, with 1 and 2 threads. Prints a table; asserts nothing.
 //   mpscave_bench_sim [--threads 1,2] [--steps 100] [--only 2d|3d] [--fluid 4800,22000] [--tolerance 1e-6]
-//   [--solver iccg,cholmod]
+//   [--solver iccg,cholmod] [--walls solved,mirrored,distance]
 
 #include <sys/resource.h>
 #include <tbb/global_control.h>
@@ -65,9 +65,10 @@ int main(int argc, char** argv) {
       ->delimiter(',')
       ->check(CLI::IsMember(solverWords()));
   app.add_option("--walls", walls,
-                 "Wall models to compare side by side: solved (the scenes' own), mirrored (README, Walls)")
+                 "Wall models to compare side by side: solved (the scenes' own), mirrored (README, Walls), "
+                 "distance (solids as distance fields, no solid particles)")
       ->delimiter(',')
-      ->check(CLI::IsMember({"solved", "mirrored"}));
+      ->check(CLI::IsMember({"solved", "mirrored", "distance"}));
   std::vector<double> reLaplacians;
   app.add_option("--re-laplacian", reLaplacians,
                  "Laplacian radii in l0 to compare side by side (default: the scenes' own)")
@@ -86,8 +87,8 @@ int main(int argc, char** argv) {
   if (only != "2d")
     for (double n : sizes3d) cases.push_back({"dam_break_3d.json", 3, n});
 
-  std::printf("%-4s %-11s %-8s %6s %7s %7s %3s %9s %11s %6s |", "dim", "solver", "walls", "re_lap", "fluid",
-              "total", "thr", "ms/step", "Mpart-st/s", "iters");
+  std::printf("%-4s %-11s %-8s %6s %7s %7s %3s %9s %9s %11s %6s |", "dim", "solver", "walls", "re_lap",
+              "fluid", "total", "thr", "ms/step", "s/sim-s", "Mpart-st/s", "iters");
   for (int p = 0; p < PhaseTimes::Count; ++p) std::printf(" %9.9s", PhaseTimes::name(p));
   std::printf(" | %9s | %8s\n", "sol.setup", "peak MiB");
   for (const Case& c : cases) {
@@ -102,24 +103,27 @@ int main(int argc, char** argv) {
             scene.tolerance = tolerance;
             scene.solver = solverKindFromWord(solver);
             scene.wallPressure = wallModel == "mirrored" ? WallPressure::Mirrored : WallPressure::Solved;
+            scene.walls = wallModel == "distance" ? WallModel::Distance : WallModel::Particles;
             if (reLaplacian > 0.0) scene.reLaplacian = reLaplacian;
             auto sim = Simulation::create(scene);
             runSimulation(*sim, warmup, {});
             const PhaseTimes before = sim->phaseTimes();
             const int measured = c.dimension == 3 ? std::max(10, steps / 4) : steps;
             long long iterations = 0;
+            const double simulatedStart = sim->time();
             const auto start = std::chrono::steady_clock::now();
             for (int k = 0; k < measured; ++k) iterations += sim->step().solverIterations;
             const double seconds =
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
             const double fluid = static_cast<double>(sim->particleCount(ParticleType::Fluid));
+            const double simulated = sim->time() - simulatedStart;
             const std::size_t total = sim->particleCount(ParticleType::Fluid) +
                                       sim->particleCount(ParticleType::Wall) +
                                       sim->particleCount(ParticleType::Dummy);
-            std::printf("%-4s %-11s %-8s %6.2f %7.0f %7zu %3d %9.3f %11.3f %6.1f |",
+            std::printf("%-4s %-11s %-8s %6.2f %7.0f %7zu %3d %9.3f %9.3f %11.3f %6.1f |",
                         c.dimension == 2 ? "2D" : "3D", solver.c_str(), wallModel.c_str(), scene.reLaplacian,
-                        fluid, total, threads, 1e3 * seconds / measured, fluid * measured / seconds / 1e6,
-                        static_cast<double>(iterations) / measured);
+                        fluid, total, threads, 1e3 * seconds / measured, seconds / simulated,
+                        fluid * measured / seconds / 1e6, static_cast<double>(iterations) / measured);
             const PhaseTimes& after = sim->phaseTimes();
             for (int p = 0; p < PhaseTimes::Count; ++p)
               std::printf(" %9.3f", 1e3 * (after.seconds[p] - before.seconds[p]) / measured);
@@ -131,7 +135,8 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "(ms per phase per step; sol.setup: the part of the solve spent setting up its preconditioner and\n"
-      " deflation, or its factorisation; Mpart-st/s = million fluid particle-steps per second; peak\n"
+      " deflation, or its factorisation; s/sim-s = wall seconds per simulated second; Mpart-st/s = million\n"
+      " fluid particle-steps per second; peak\n"
       " memory is the process's so far; tolerance %.0e; measured after %.2f s of simulated collapse;\n"
       " neighbour scan %s)\n",
       tolerance, warmup, neighbourScanDescription());

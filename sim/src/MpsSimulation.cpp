@@ -19,6 +19,8 @@
 #include "mpscave/sim/PressureSolver.hpp"
 #include "mpscave/sim/Simulation.hpp"
 
+#include "CellCorners.hpp"
+#include "DistanceWalls.hpp"
 #include "Parallel.hpp"
 #include "SolidBoxes.hpp"
 
@@ -146,16 +148,7 @@ class SolidField {
       f[a] = c - static_cast<double>(base[a]);
     }
     double sum = 0.0;
-    for (int corner = 0; corner < (1 << Dim); ++corner) {
-      long idx[3] = {0, 0, 0};
-      double w = 1.0;
-      for (int a = 0; a < Dim; ++a) {
-        const int bit = (corner >> a) & 1;
-        idx[a] = base[a] + bit;
-        w *= bit ? f[a] : 1.0 - f[a];
-      }
-      sum += w * phi_[flat(idx)];
-    }
+    forEachCellCorner<Dim>(base, f, [&](const long* idx, double w) { sum += w * phi_[flat(idx)]; });
     return sum;
   }
   /// Outward unit normal at x (gradient of the distance), zero where it is flat.
@@ -235,7 +228,9 @@ class MpsSimulation final : public Simulation {
   /// they are built again at U[n]. Returns true if they were built again because the moves were longer
   /// than the skin (not for a first step or a changed particle set): the skin is short.
   bool listForViscosity(bool particlesChanged);
-  void predict(double dt);
+  /// Process 1. `sameParticles`: none was added or removed since the last step, whose distance-wall terms
+  /// (at its U*, a correction's move from U[n]) then serve the viscous term.
+  void predict(double dt, bool sameParticles);
   void collide(double dt);
   /// The lists made good again after the collisions moved particles (see the definition).
   void relistAfterCollisions(double dt, bool skinShort, StepReport& report);
@@ -248,15 +243,29 @@ class MpsSimulation final : public Simulation {
   void correct(double dt);
   /// The minimum-pressure gradient at fluid particle i, neighbour j's pressure as i sees it given by
   /// pressureOf(pair).
+  /// `wall`: a distance wall's terms at i (or null), whose virtual particles have i's pressure plus the
+  /// hydrostatic difference (the mirrored walls' Neumann condition).
   template <class PressureOf>
-  Vec pressureGradient(std::size_t i, PairRange<Dim> nb, TypeMask mask, const PressureOf& pressureOf) const {
+  Vec pressureGradient(std::size_t i, PairRange<Dim> nb, TypeMask mask, const PressureOf& pressureOf,
+                       const WallTerms<Dim>* wall = nullptr) const {
     const bool corrected = scene_.gradient == GradientScheme::Corrected;
-    const double pMin = Ops::neighbourhoodMinimumOf(p_[i], type_, pressureOf, nb, mask);
+    double pMin = Ops::neighbourhoodMinimumOf(p_[i], type_, pressureOf, nb, mask);
+    if (wall) pMin = std::min(pMin, wallMinimumPressure(i, *wall));
+    // sum over the wall of (P_i + rho0 g.r - P_min) w r / |r|^2, and its share of the corrective matrix.
+    const double scale = Dim / k_.n0Gradient;
+    const Vec wallGradient = wall
+                                 ? Vec(scale * ((p_[i] - pMin) * wall->gradient +
+                                                wetShare(i, *wall) * scene_.rho0 * (wall->moment * gravity_)))
+                                 : Vec(Vec::Zero());
     // Corrective matrix (Khayyer & Gotoh 2011): exact for linear pressure fields in any particle
     // arrangement. It removes the spurious shear force of the minimum-pressure term that makes fluid
     // slide down along walls in still water, and gives surface particles their full support.
-    if (!corrected) return Ops::gradientOf(type_, pressureOf, pMin, nb, k_.n0Gradient, mask);
-    const auto [grad, c] = Ops::gradientAndCorrectionOf(type_, pressureOf, pMin, nb, k_.n0Gradient, mask);
+    if (!corrected) return Ops::gradientOf(type_, pressureOf, pMin, nb, k_.n0Gradient, mask) + wallGradient;
+    auto [grad, c] = Ops::gradientAndCorrectionOf(type_, pressureOf, pMin, nb, k_.n0Gradient, mask);
+    if (wall) {
+      grad += wallGradient;
+      c += scale * wall->moment;
+    }
     return std::abs(c.determinant()) > kMinCorrectionDeterminant ? Vec(c.inverse() * grad) : grad;
   }
   /// Mirrored walls: the pressure fluid particle i gives its solid neighbour q.j, its own plus the
@@ -265,9 +274,50 @@ class MpsSimulation final : public Simulation {
   double mirroredPressure(std::size_t i, const PairRef<Dim>& q) const {
     return std::max(0.0, p_[i] + hydrostaticDifference(q.r));
   }
+  /// The share of a distance wall's virtual particles whose mirrored pressure P_i + rho0 g.r is not below
+  /// zero, where it would be clamped as the mirrored walls clamp it (the dry wall above the water sees the
+  /// air; its suction would draw the water up along it): those above particle i, about (1 - n.up) / 2 of
+  /// a flat wall's, are wet up to the height P_i / (rho0 g), of the gradient radius.
+  double wetShare(std::size_t i, const WallTerms<Dim>& wall) const {
+    const double g = gravity_.norm();
+    if (g == 0.0) return 1.0;
+    const double above = 0.5 * (1.0 + wall.normal.dot(gravity_) / g);
+    const double wet = std::clamp(p_[i] / (scene_.rho0 * g * reGrad_), 0.0, 1.0);
+    return 1.0 - above * (1.0 - wet);
+  }
+  /// The smallest mirrored pressure among a distance wall's virtual particles within the gradient radius,
+  /// max(0, P_i - rho0 g h) with h the height above particle i of the highest of them (a flat wall's
+  /// particles l0/2 and more behind its surface): the minimum-pressure gradient's reference takes it as it
+  /// takes a mirrored wall particle's.
+  double wallMinimumPressure(std::size_t i, const WallTerms<Dim>& wall) const {
+    const double g = gravity_.norm();
+    if (g == 0.0) return p_[i];
+    const double c = -wall.normal.dot(gravity_) / g;  // n.up
+    const double behind = wall.distance + 0.5 * l0_;
+    const double height =
+        c * reGrad_ <= -behind
+            ? reGrad_
+            : -behind * c + std::sqrt(std::max(0.0, 1.0 - c * c)) *
+                                std::sqrt(std::max(0.0, reGrad_ * reGrad_ - behind * behind));
+    return std::max(0.0, p_[i] - scene_.rho0 * g * height);
+  }
   /// rho0 g.r: the hydrostatic pressure difference over r (m), Pa.
   double hydrostaticDifference(const Vec& r) const { return scene_.rho0 * gravity_.dot(r); }
   bool mirroredWalls() const { return scene_.wallPressure == WallPressure::Mirrored; }
+  bool distanceWalls() const { return scene_.walls == WallModel::Distance; }
+  /// The solids' signed distance at x (m, positive in the fluid; +infinity with none) and outward normal:
+  /// the tank's and obstacles' exact one and the meshes' sampled one, the nearest.
+  double solidDistance(const Vec& x, Vec& normal) const {
+    double phi = solidBoxes_.distance(x, normal);
+    if (!solidField_.empty()) {
+      const double mesh = solidField_.value(x);
+      if (mesh < phi) {
+        phi = mesh;
+        normal = solidField_.normal(x);
+      }
+    }
+    return phi;
+  }
   /// The particles that get neighbour lists: mirrored walls leave the system and read nothing.
   TypeMask listCentres() const { return mirroredWalls() ? maskOf(ParticleType::Fluid) : kPressureTypes; }
   /// p_, with mirrored walls given the pressure their fluid neighbours see at them.
@@ -390,6 +440,11 @@ class MpsSimulation final : public Simulation {
   std::uint32_t nextId_ = 0;
   SolidField<Dim> solidField_;  // the meshes' distance, when the scene has meshes
   SolidBoxes<Dim> solidBoxes_;  // the tank's and the box obstacles' distance
+  DistanceWalls<Dim> walls_;    // distance walls: the solids' terms in the operators
+  // Distance walls: this step's terms of the fluid particles near a solid, at U* (wallNear_ says which
+  // entries are this step's).
+  std::vector<WallTerms<Dim>> wallTerms_;
+  std::vector<std::uint8_t> wallNear_;
   Eigen::Vector3d latticeOrigin_ = Eigen::Vector3d::Zero();
 
   // Work arrays of one step.
@@ -458,7 +513,15 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
   computeWallDensity();
   if (!solids.empty()) solidField_ = SolidField<Dim>(solids, scene.domain, kSolidFieldSpacing * l0_);
   const Tank* tank = scene.tank ? &*scene.tank : nullptr;
-  solidBoxes_ = SolidBoxes<Dim>(tank, tank ? tank->solidLayers() * l0_ : 0.0, scene.obstacles);
+  // Distance walls: the tank's walls thick enough that no fluid particle's radius reaches through them.
+  const double thickness = !tank             ? 0.0
+                           : distanceWalls() ? std::ceil(reMax_ / l0_ + 2.0) * l0_
+                                             : tank->solidLayers() * l0_;
+  solidBoxes_ = SolidBoxes<Dim>(tank, thickness, scene.obstacles);
+  if (distanceWalls() && (tank || !scene.obstacles.empty() || !solids.empty()))
+    walls_ = DistanceWalls<Dim>([this](const Vec& x, Vec& n) { return solidDistance(x, n); }, domainMin_,
+                                domainMax_, Vec(latticeOrigin_.head<Dim>() + Vec::Constant(0.5 * l0_)), l0_,
+                                reGrad_, reLap_);
 }
 
 template <int Dim>
@@ -564,7 +627,8 @@ void MpsSimulation<Dim>::generateParticles(const std::vector<SolidShape>& solids
     else if (t == ParticleType::Wall)
       it->second.first = t;
   };
-  if (scene_.tank) {
+  const bool solidParticles = !distanceWalls();
+  if (scene_.tank && solidParticles) {
     const Tank& t = *scene_.tank;
     const double thickness = t.solidLayers() * l0_;
     forLattice(t.inner, thickness, [&](const Key& key, const Eigen::Vector3d& p) {
@@ -586,7 +650,7 @@ void MpsSimulation<Dim>::generateParticles(const std::vector<SolidShape>& solids
   const int dummyLayers = scene_.tank ? scene_.tank->dummyLayers : 2;
   for (const auto& o : scene_.obstacles)
     forLattice(o, 0.0, [&](const Key& key, const Eigen::Vector3d& p) {
-      if (!inside(o, p)) return;
+      if (!inside(o, p) || !solidParticles) return;
       double depth = std::numeric_limits<double>::infinity();
       for (int a = 0; a < Dim; ++a) depth = std::min({depth, p[a] - o.min[a], o.max[a] - p[a]});
       const int layer = static_cast<int>(std::ceil(depth / l0_ - 1e-9));
@@ -601,7 +665,7 @@ void MpsSimulation<Dim>::generateParticles(const std::vector<SolidShape>& solids
   // sites outside the domain (a room's walls above the water's reach).
   for (const auto& shape : solids)
     forLattice(shape.bounds, 0.0, [&](const Key& key, const Eigen::Vector3d& p) {
-      if (!inside(shape.bounds, p) || !inside(scene_.domain, p)) return;
+      if (!inside(shape.bounds, p) || !inside(scene_.domain, p) || !solidParticles) return;
       const double phi = shape.distance(p);
       if (!(phi < kSolidMargin * l0_)) return;
       const int layer = std::max(1, static_cast<int>(std::ceil((kSolidMargin * l0_ - phi) / l0_ - 1e-9)));
@@ -845,7 +909,7 @@ void MpsSimulation<Dim>::collectPairsOf(std::size_t i, const std::vector<Vec>& p
 }
 
 template <int Dim>
-void MpsSimulation<Dim>::predict(double dt) {
+void MpsSimulation<Dim>::predict(double dt, bool sameParticles) {
   // Process 1, eq. 16-17: viscosity and gravity, explicit.
   PhaseTimer timer(times_, PhaseTimes::Viscosity);
   const std::size_t n = x_.size();
@@ -864,9 +928,27 @@ void MpsSimulation<Dim>::predict(double dt) {
       return;
     }
     Vec acc = gravity_;
-    if (nu > 0)
+    if (nu > 0) {
       acc += nu * Ops::template laplacian<Vec>(i, type_, x_, v_, neighbours(i), reLap_, k_.n0Laplacian,
                                                k_.lambda, kPressureTypes);
+      // A distance wall's virtual particles at U[n]: at rest (no-slip), or the particle's velocity with its
+      // normal part reversed (free-slip).
+      if (!walls_.empty()) {
+        WallTerms<Dim> fresh;
+        const WallTerms<Dim>* wall = nullptr;
+        if (sameParticles && wallNear_.size() == n) {
+          if (wallNear_[i]) wall = &wallTerms_[i];
+        } else if ((fresh = walls_.at(x_[i])).near) {
+          wall = &fresh;
+        }
+        if (wall) {
+          const Vec difference = scene_.wallSlip == WallSlip::NoSlip
+                                     ? Vec(-v_[i])
+                                     : Vec(-2.0 * v_[i].dot(wall->normal) * wall->normal);
+          acc += nu * (2.0 * Dim / (k_.lambda * k_.n0Laplacian)) * wall->laplacianWeight * difference;
+        }
+      }
+    }
     vStar_[i] = v_[i] + dt * acc;
     xStar_[i] = x_[i] + dt * vStar_[i];
   });
@@ -935,6 +1017,11 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
   preparePairs();
   role_.resize(n);
   candidate_.assign(n, kNotCandidate);
+  const bool walls = !walls_.empty();
+  if (walls) {
+    wallTerms_.resize(n);
+    wallNear_.assign(n, 0);
+  }
   parallelFor(n, [&](std::size_t i) {
     role_[i] = Role::Excluded;
     if (type_[i] == ParticleType::Dummy || (mirroredWalls() && type_[i] == ParticleType::Wall)) {
@@ -955,13 +1042,23 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
       if (surface_[i]) role_[i] = Role::Dirichlet;
       return;
     }
-    n_[i] = Ops::numberDensity(type_, nb);
+    // A distance wall's share, at U* as the pairs (its virtual particles have zero velocity).
+    const WallTerms<Dim>* wall = nullptr;
+    if (walls && type_[i] == ParticleType::Fluid) {
+      wallTerms_[i] = walls_.at(xStar_[i]);
+      wallNear_[i] = wallTerms_[i].near;
+      if (wallNear_[i]) wall = &wallTerms_[i];
+    }
+    n_[i] = Ops::numberDensity(type_, nb) + (wall ? wall->numberDensity : 0.0);
     // Free surface (docs/method.md section 4): a candidate has a low number density, confirmed for fluid
     // by a one-sided neighbourhood (wall particles sit on a lattice: their number density alone is
     // reliable). Below seed_beta n0 a candidate is surface at once; above it, only if joined to such a
     // seed through candidates (joinCandidatesToSeeds).
-    const bool candidate = n_[i] < beta * n0 && (type_[i] != ParticleType::Fluid ||
-                                                 Ops::centroidOffset(type_, nb).norm() > offsetLimit);
+    const bool candidate =
+        n_[i] < beta * n0 && (type_[i] != ParticleType::Fluid ||
+                              (wall ? Ops::centroidOffset(type_, nb, kAllTypes, wall->sumR, wall->count)
+                                    : Ops::centroidOffset(type_, nb))
+                                      .norm() > offsetLimit);
     surface_[i] = candidate && n_[i] < seedBeta * n0;
     candidate_[i] = candidate && !surface_[i] ? kCandidate : kNotCandidate;
     // Role in the pressure system. Surface particles are Dirichlet (P = 0; this includes wall particles
@@ -972,11 +1069,13 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
     role_[i] = surface_[i] ? Role::Dirichlet : wet ? Role::Unknown : Role::Excluded;
     double divergence = 0.0, rhoStar = rho0 * n_[i] / n0;
     if (scene_.densityEstimate == DensityEstimate::Deformation) {
-      const Mat g = Ops::velocityGradient(i, type_, vStar_, nb, n0, kPressureTypes);
+      Mat g = Ops::velocityGradient(i, type_, vStar_, nb, n0, kPressureTypes);
+      if (wall) g -= (Dim / n0) * vStar_[i] * wall->gradient.transpose();
       divergence = g.trace();
       rhoStar = rho_[i] / (Mat::Identity() + dt * g).determinant();  // eq. 22, previous step as reference
     } else if (needDivergence) {
       divergence = Ops::divergence(i, type_, vStar_, nb, n0, kPressureTypes);
+      if (wall) divergence -= (Dim / n0) * vStar_[i].dot(wall->gradient);
     }
     rhoStar_[i] = rhoStar;
     switch (scene_.source) {
@@ -1111,6 +1210,7 @@ void MpsSimulation<Dim>::assemble(double dt) {
   int* inner = a_.innerIndexPtr();
   double* value = a_.valuePtr();
   const bool mirrored = mirroredWalls();
+  const bool walls = !walls_.empty();
   b_.resize(static_cast<Eigen::Index>(rows));
   touchesDirichlet_.resize(rows);
   solution_.resize(static_cast<Eigen::Index>(rows));
@@ -1146,6 +1246,17 @@ void MpsSimulation<Dim>::assemble(double dt) {
       if (diagonalAt < 0 && static_cast<std::size_t>(row_[j]) > r) diagonalAt = q++;
       inner[q] = row_[j];
       value[q++] = -c * w;
+    }
+    // A distance wall: its wet virtual particles' P_j - P_i = rho0 g.r_ij, known (mirrored walls' Neumann);
+    // its dry ones (above the water, at the previous step's P_i) see the air: P_j = 0, Dirichlet.
+    if (walls && wallNear_[i]) {
+      const WallTerms<Dim>& wall = wallTerms_[i];
+      const double wet = wetShare(i, wall);
+      known += wet * c * hydrostaticDifference(wall.laplacianR);
+      if (wet < 1.0) {
+        diagonal += (1.0 - wet) * c * wall.laplacianWeight;
+        dirichlet = true;
+      }
     }
     if (diagonalAt < 0) diagonalAt = q++;
     inner[diagonalAt] = static_cast<int>(r);
@@ -1185,6 +1296,7 @@ void MpsSimulation<Dim>::correct(double dt) {
   // V[n+1] = V* - (dt/rho0) grad P with the minimum-pressure gradient; U[n+1] = U* + dt (V[n+1] - V*).
   PhaseTimer timer(times_, PhaseTimes::Correction);
   const double scale = dt / scene_.rho0;
+  const bool walls = !walls_.empty();
   dv_.assign(x_.size(), Vec::Zero());
   parallelFor(x_.size(), [&](std::size_t i) {
     if (type_[i] != ParticleType::Fluid || driven_[i]) {
@@ -1198,7 +1310,8 @@ void MpsSimulation<Dim>::correct(double dt) {
         return type_[q.j] != ParticleType::Fluid ? mirroredPressure(i, q) : p_[q.j];
       });
     else
-      dv_[i] = -scale * pressureGradient(i, nb, kPressureTypes, Ops::phiAt(p_));
+      dv_[i] = -scale * pressureGradient(i, nb, kPressureTypes, Ops::phiAt(p_),
+                                         walls && wallNear_[i] ? &wallTerms_[i] : nullptr);
   });
   if (scene_.densityEstimate == DensityEstimate::Deformation) {
     // Carry the density through the correction: Rho[n+1] = Rho* / det(I + dt grad V'), V' = V[n+1] - V*.
@@ -1208,7 +1321,8 @@ void MpsSimulation<Dim>::correct(double dt) {
         rho_[i] = scene_.rho0;
         return;
       }
-      const Mat g = Ops::velocityGradient(i, type_, dv_, pairs(i), k_.n0Gradient, kPressureTypes);
+      Mat g = Ops::velocityGradient(i, type_, dv_, pairs(i), k_.n0Gradient, kPressureTypes);
+      if (walls && wallNear_[i]) g -= (Dim / k_.n0Gradient) * dv_[i] * wallTerms_[i].gradient.transpose();
       rho_[i] = rhoStar_[i] / (Mat::Identity() + dt * g).determinant();
     });
   }
@@ -1312,7 +1426,7 @@ StepReport MpsSimulation<Dim>::step(double limit) {
   try {
     // A rebuild for the viscosity because of long moves says the skin is short, as one after the collisions.
     const bool skinShort = scene_.nu > 0 && listForViscosity(report.emitted > 0 || report.removed > 0);
-    predict(dt);
+    predict(dt, report.emitted == 0 && report.removed == 0);
     checkMoved("prediction");
     sortAndListNeighbours();
     collide(dt);

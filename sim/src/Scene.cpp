@@ -70,6 +70,28 @@ const std::vector<Section>& schema() {
            {"kernel", Kind::Object, "", "{}", "Section: operator radii (see /kernel)."},
            {"surface", Kind::Object, "", "{}", "Section: free-surface detection (see /surface)."},
            {"collision", Kind::Object, "", "{}", "Section: collision model (see /collision)."},
+           {"walls",
+            Kind::Word,
+            "",
+            "\"particles\"",
+            "How solids act on the water: particles (wall and dummy particles; their pressure per "
+            "/pressure/walls) or distance (solids as signed distance fields: no solid particles, the wall's "
+            "share of each operator from the distance and a volume map; README, Walls).",
+            -kInf,
+            kInf,
+            false,
+            {"particles", "distance"}},
+           {"wall_slip",
+            Kind::Word,
+            "",
+            "\"no-slip\"",
+            "Distance walls' viscous condition: no-slip (zero velocity at the wall) or free-slip (zero "
+            "normal "
+            "velocity).",
+            -kInf,
+            kInf,
+            false,
+            {"no-slip", "free-slip"}},
            {"tank", Kind::Object, "", "null", "Section: the tank (see /tank)."},
            {"fluid", Kind::Array, "", "[]",
             "Array of fluid boxes (see /fluid/*); a scene needs fluid boxes, an inflow, or both."},
@@ -535,6 +557,7 @@ Side sideFromWord(const std::string& w) {
 /// density: layers reaching the Laplacian radius. Mirrored walls only complete the fluid's number density:
 /// the first fluid layer, l0 in front of the first wall layer, reaches re_gradient - 1 l0 past it.
 void checkSolidLayers(const Scene& s, int layers, const std::string& file, const std::string& pointer) {
+  if (s.walls == WallModel::Distance) return;  // no solid particles
   const bool mirrored = s.wallPressure == WallPressure::Mirrored;
   const double needed = mirrored ? s.reGradient - 1.0 : s.reLaplacian;
   if (layers * 1.0 >= needed) return;
@@ -569,6 +592,8 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
   s.description = top.text("description");
   s.l0 = top.number("l0");
   s.rho0 = top.number("rho0");
+  s.walls = top.word("walls") == "distance" ? WallModel::Distance : WallModel::Particles;
+  s.wallSlip = top.word("wall_slip") == "free-slip" ? WallSlip::FreeSlip : WallSlip::NoSlip;
   s.nu = top.number("nu");
   s.gravity = Eigen::Vector3d::Zero();
   s.gravity[dim - 1] = -9.81;

@@ -17,7 +17,8 @@ add_executable(mpscave_sim_tests
   ParticleOutputTest.cpp
   ParticleSetupTest.cpp
   OpenBoundaryTest.cpp
-  SolidBoxesTest.cpp)
+  SolidBoxesTest.cpp
+  DistanceWallsTest.cpp)
 target_link_libraries(mpscave_sim_tests PRIVATE mpscave_sim mpscave_warnings GTest::gtest_main TBB::tbb)
 # The solver's header-only pieces (BlockSymmetricGaussSeidelTest.cpp and EnvelopeCholeskyTest.cpp test
 # two directly).

@@ -67,3 +67,10 @@ TEST(DamBreak2d, SurgeFrontFollowsMartinMoyceWithMirroredWalls) {
   scene.wallPressure = WallPressure::Mirrored;
   expectFrontFollowsMartinMoyce(scene, "walls mirrored");
 }
+
+// Distance walls (sim/src/DistanceWalls.hpp): no solid particle.
+TEST(DamBreak2d, SurgeFrontFollowsMartinMoyceWithDistanceWalls) {
+  Scene scene = test::shippedScene("dam_break_2d.json");
+  scene.walls = WallModel::Distance;
+  expectFrontFollowsMartinMoyce(scene, "distance walls");
+}

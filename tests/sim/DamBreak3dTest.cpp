@@ -8,9 +8,12 @@
 
 using namespace mpscave::sim;
 
-TEST(DamBreak3d, RunsWithoutFailureAndKeepsEveryParticle) {
+namespace {
+
+void expectRunKeepsEveryParticle(WallModel walls) {
   Scene scene = test::shippedScene("dam_break_3d.json");
   scene.l0 = 0.01;  // 2,000 fluid particles instead of 16,000
+  scene.walls = walls;
   auto sim = Simulation::create(scene);
   const std::size_t fluid = sim->particleCount(ParticleType::Fluid);
   EXPECT_EQ(fluid, 10u * 10u * 20u);
@@ -31,4 +34,15 @@ TEST(DamBreak3d, RunsWithoutFailureAndKeepsEveryParticle) {
   EXPECT_GT(d.frontX, scene.fluid[0].box.max[0] + 0.05) << "the column must have collapsed";
   EXPECT_NEAR(d.volume, static_cast<double>(fluid) * std::pow(scene.l0, 3),
               0.03 * fluid * std::pow(scene.l0, 3));
+}
+
+}  // namespace
+
+TEST(DamBreak3d, RunsWithoutFailureAndKeepsEveryParticle) {
+  expectRunKeepsEveryParticle(WallModel::Particles);
+}
+
+// Distance walls (sim/src/DistanceWalls.hpp): no solid particle; the tank's corners and edges hold the water.
+TEST(DamBreak3d, RunsWithoutFailureAndKeepsEveryParticleWithDistanceWalls) {
+  expectRunKeepsEveryParticle(WallModel::Distance);
 }

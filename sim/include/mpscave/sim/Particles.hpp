@@ -346,15 +346,17 @@ struct Operators {
   }
 
   /// Offset of the neighbours' centroid (within the gradient radius) from particle i: free-surface test.
-  static Vec centroidOffset(const std::vector<ParticleType>& type, Pairs pairs, TypeMask mask = kAllTypes) {
-    Vec sum = Vec::Zero();
-    int count = 0;
+  /// `wallSum` and `wallCount`: the offsets and number of virtual wall particles a distance wall adds.
+  static Vec centroidOffset(const std::vector<ParticleType>& type, Pairs pairs, TypeMask mask = kAllTypes,
+                            const Vec& wallSum = Vec::Zero(), double wallCount = 0.0) {
+    Vec sum = wallSum;
+    double count = wallCount;
     for (const auto& q : pairs)
       if (maskOf(type[q.j]) & mask) {
         sum += q.r;
         ++count;
       }
-    return count ? Vec(sum / count) : Vec(Vec::Zero());
+    return count > 0.0 ? Vec(sum / count) : Vec(Vec::Zero());
   }
 };
 

@@ -19,6 +19,12 @@ enum class NegativePressure { Clamp, Keep };
 /// neighbour, its own pressure plus the hydrostatic difference, not below zero (a Neumann wall, dP/dn =
 /// rho0 g.n; walls and dummies alike).
 enum class WallPressure { Solved, Mirrored };
+/// How solids act on the water: wall and dummy particles (pressure per WallPressure), or signed distance
+/// fields whose wall terms come from a volume map (sim/src/DistanceWalls.hpp; no solid particles).
+enum class WallModel { Particles, Distance };
+/// The distance walls' viscous condition: the water's velocity at the wall is zero, or only its normal
+/// part is.
+enum class WallSlip { NoSlip, FreeSlip };
 enum class GradientScheme {
   Corrected,
   Standard
@@ -137,6 +143,8 @@ struct Scene {
   NegativePressure negativePressure = NegativePressure::Clamp;
   GradientScheme gradient = GradientScheme::Corrected;
   WallPressure wallPressure = WallPressure::Solved;
+  WallModel walls = WallModel::Particles;
+  WallSlip wallSlip = WallSlip::NoSlip;
 
   // Operators and boundary conditions, lengths in units of l0
   double reGradient = 2.1;
