@@ -363,3 +363,84 @@ TEST(Hydrostatic, MirroredWallsGiveTheBottomPressureOfSolvedWallsAndHoldTheWater
   // The walls' output pressure (what the fluid gives them) continues the water's hydrostatic pressure.
   EXPECT_NEAR(mirrored.floorPressure / floorExpected, 1.0, 0.02);
 }
+
+namespace {
+
+/// Still water 0.5 m deep in a 2D tank whose right side is a wall inclined at `degrees` to the floor, meeting
+/// it at x = 0.3 m (the acute corner in the water), as a solid shape (a half-plane) with distance walls: the
+/// bottom layer's pressure from 0.5 to 3 s, averaged in time, at each lattice column of the floor left of
+/// the corner, as a fraction of rho0 g (H - y); the worst column's error and the corner's.
+struct InclinedWall {
+  double worst = 0.0, corner = 0.0;
+  int columns = 0;
+  std::size_t past = 0;  ///< fluid particles found past the inclined wall's surface, over the snapshots
+};
+
+InclinedWall stillWaterAtAnInclinedWall(double degrees) {
+  Scene scene = parseScene(R"({
+    "format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.01, "walls": "distance",
+    "time": {"end": 3.0, "output_interval": 0.05, "courant": 0.2, "max_dt": 0.002},
+    "kernel": {"re_laplacian": 2.1},
+    "tank": {"min": [0, 0], "max": [1.4, 0.6], "open": ["top"]},
+    "fluid": [{"min": [0, 0], "max": [1.4, 0.5]}]
+  })",
+                           "inclined_wall.json");
+  const double theta = degrees * M_PI / 180.0, x0 = 0.3, l0 = scene.l0, depth = 0.5;
+  const double rhoG = scene.rho0 * -scene.gravity[1];
+  const Eigen::Vector3d normal(-std::sin(theta), std::cos(theta), 0.0);  // into the water
+  SolidShape slope;
+  slope.name = "slope";
+  slope.bounds = scene.domain;
+  slope.distance = [=](const Eigen::Vector3d& p) { return normal.dot(p - Eigen::Vector3d(x0, 0, 0)); };
+  SolidMesh mesh;
+  mesh.name = "slope";
+  scene.meshes.push_back(mesh);
+  auto sim = Simulation::create(scene, {slope});
+  const int columns = static_cast<int>(std::round(x0 / l0));
+  std::vector<double> ratio(static_cast<std::size_t>(columns), 0.0);
+  std::vector<int> samples(static_cast<std::size_t>(columns), 0);
+  InclinedWall r;
+  RunCallbacks callbacks;
+  callbacks.onOutput = [&](const Simulation& current, const StepReport&) {
+    const Snapshot s = current.snapshot();
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (s.types[i] == ParticleType::Fluid && slope.distance(s.positions[i].cast<double>()) < -1e-6)
+        ++r.past;
+    if (current.time() < 0.5 - 1e-9) return;
+    const auto& p = s.fields.at("pressure");
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const double x = s.positions[i][0], y = s.positions[i][1];
+      if (s.types[i] != ParticleType::Fluid || y >= l0 || x >= x0) continue;
+      const auto c = static_cast<std::size_t>(std::floor(x / l0));
+      ratio[c] += p[i] / (rhoG * (depth - y));
+      ++samples[c];
+    }
+  };
+  runSimulation(*sim, scene.endTime, callbacks);
+  for (int c = 0; c < columns; ++c) {
+    if (!samples[static_cast<std::size_t>(c)]) continue;
+    const double error = ratio[static_cast<std::size_t>(c)] / samples[static_cast<std::size_t>(c)] - 1.0;
+    r.worst = std::max(r.worst, std::abs(error));
+    r.corner = error;  // the last column with water: the one at the corner
+    ++r.columns;
+  }
+  return r;
+}
+
+}  // namespace
+
+// The issue's bound: 2 % along the whole floor, the acute corner included (a published polygon-wall MPS
+// model misses the 30-degree corner by 11 %, an improved one by 1.3 %). Measured: worst columns 1.4, 1.8
+// and 1.8 %, the corners +0.6, -1.3 and -1.7 %; the error is the floor's as a whole (about -1.5 %, the
+// P = 0 surface's half-layer offset at 50 layers), not the corner's.
+TEST(Hydrostatic, DistanceWallsHoldTheBottomPressureAtInclinedWalls) {
+  for (double degrees : {30.0, 45.0, 60.0}) {
+    const InclinedWall r = stillWaterAtAnInclinedWall(degrees);
+    std::printf(
+        "inclined wall %.0f deg: bottom pressure worst column %.2f %%, the corner's %+.2f %% (%d columns)\n",
+        degrees, 100 * r.worst, 100 * r.corner, r.columns);
+    EXPECT_EQ(r.columns, 30) << degrees << " degrees: water on every column of the floor";
+    EXPECT_LE(r.worst, 0.02) << degrees << " degrees";
+    EXPECT_EQ(r.past, 0u) << degrees << " degrees: fluid past the inclined wall";
+  }
+}
