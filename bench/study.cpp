@@ -74,6 +74,7 @@ struct RunSpec {
   double fixedDt = 0.0;    ///< > 0: fixed steps of this size
   double relaxation = 0.3;  ///< weight of the density deviation (derived and density sources)
   bool series = false;     ///< write the probe's time series
+  std::string walls = "solved";  ///< solved or mirrored wall particles, or distance walls
   std::string sweep;
 
   std::string key() const {
@@ -82,6 +83,7 @@ struct RunSpec {
       << toString(solver) << "|tol=" << tolerance << "|"
       << (fixedDt > 0 ? "dt=" + std::to_string(fixedDt) : "C=" + std::to_string(courant));
     if (relaxation != 0.3) s << "|relax=" << relaxation;
+    if (walls != "solved") s << "|walls=" << walls;
     return s.str();
   }
   const char* sourceWord() const {
@@ -222,6 +224,18 @@ std::vector<RunSpec> makePlan(const std::vector<Case>& cases, bool quick) {
           }
         }
   }
+  // 4. Wall model: solved and mirrored wall particles and distance walls (no solid particles), every case
+  // and resolution, the default method.
+  for (const auto& c : cases)
+    for (double l0 : c.spacings)
+      for (const char* walls : {"solved", "mirrored", "distance"}) {
+        RunSpec r;
+        r.caseName = c.name;
+        r.l0 = l0;
+        r.walls = walls;
+        r.sweep = "walls";
+        add(r);
+      }
   return plan;
 }
 
@@ -243,6 +257,9 @@ Result runOne(const Case& c, const RunSpec& spec, const std::string& shared, con
   scene.tolerance = spec.tolerance;
   scene.courant = spec.courant;
   scene.relaxation = spec.relaxation;
+  scene.walls = spec.walls == "distance" ? WallModel::Distance : WallModel::Particles;
+  if (spec.walls == "mirrored") scene.wallPressure = WallPressure::Mirrored;
+  if (spec.walls == "solved") scene.wallPressure = WallPressure::Solved;
   if (spec.fixedDt > 0) {
     scene.stepMode = TimeStepMode::Fixed;
     scene.fixedDt = spec.fixedDt;
@@ -395,7 +412,9 @@ std::string quoted(std::string s) {
 }
 
 const char* kHeader =
-    "key,sweep,case,dimension,l0,fluid_particles,particles,source,density,method,relaxation,solver,tolerance,step,courant,fixed_dt,"
+    "key,sweep,case,dimension,l0,fluid_particles,particles,source,density,method,relaxation,walls,solver,"
+    "tolerance,step,courant,"
+    "fixed_dt,"
     "status,failure,simulated_s,wall_s,wall_per_sim_s,particle_steps_per_s,steps,mean_iterations,"
     "front_error_unshifted,front_error_shifted,front_shift,bottom_mean_error,bottom_rms_error,pressure_noise,"
     "volume_drift,particles_lost,detail";
@@ -473,17 +492,21 @@ int main(int argc, char** argv) {
       arena.execute([&] { res = runOne(c, r, shared, fs::path(out) / "series", maxWall); });
       std::lock_guard<std::mutex> lock(mutex);
       const double perSim = res.simulated > 0 ? res.wall / res.simulated : NAN;
-      csv << r.key() << ',' << r.sweep << ',' << r.caseName << ',' << c.base.dimension << ',' << r.l0 << ',' << res.fluid
-          << ',' << res.particles << ',' << r.sourceWord() << ',' << r.densityWord() << ',' << r.method() << ',' << r.relaxation << ','
-          << toString(r.solver) << ',' << r.tolerance << ','
-          << (r.fixedDt > 0 ? "fixed" : "adaptive") << ',' << (r.fixedDt > 0 ? "" : csvField(r.courant)) << ','
-          << (r.fixedDt > 0 ? csvField(r.fixedDt) : "") << ',' << res.status << ',' << res.failure << ','
-          << csvField(res.simulated) << ',' << csvField(res.wall) << ',' << csvField(perSim) << ','
-          << csvField(res.wall > 0 ? static_cast<double>(res.particles) * static_cast<double>(res.steps) / res.wall : NAN)
-          << ',' << res.steps << ',' << csvField(res.meanIterations) << ',' << csvField(res.frontUnshifted) << ','
-          << csvField(res.frontShifted) << ',' << csvField(res.frontShift) << ',' << csvField(res.bottomMeanError) << ','
-          << csvField(res.bottomRmsError) << ',' << csvField(res.noise) << ',' << csvField(res.volumeDrift) << ','
-          << res.lost << ',' << quoted(res.detail) << '\n'
+      csv << r.key() << ',' << r.sweep << ',' << r.caseName << ',' << c.base.dimension << ',' << r.l0 << ','
+          << res.fluid << ',' << res.particles << ',' << r.sourceWord() << ',' << r.densityWord() << ','
+          << r.method() << ',' << r.relaxation << ',' << r.walls << ',' << toString(r.solver) << ','
+          << r.tolerance << ',' << (r.fixedDt > 0 ? "fixed" : "adaptive") << ','
+          << (r.fixedDt > 0 ? "" : csvField(r.courant)) << ',' << (r.fixedDt > 0 ? csvField(r.fixedDt) : "")
+          << ',' << res.status << ',' << res.failure << ',' << csvField(res.simulated) << ','
+          << csvField(res.wall) << ',' << csvField(perSim) << ','
+          << csvField(res.wall > 0
+                          ? static_cast<double>(res.particles) * static_cast<double>(res.steps) / res.wall
+                          : NAN)
+          << ',' << res.steps << ',' << csvField(res.meanIterations) << ',' << csvField(res.frontUnshifted)
+          << ',' << csvField(res.frontShifted) << ',' << csvField(res.frontShift) << ','
+          << csvField(res.bottomMeanError) << ',' << csvField(res.bottomRmsError) << ','
+          << csvField(res.noise) << ',' << csvField(res.volumeDrift) << ',' << res.lost << ','
+          << quoted(res.detail) << '\n'
           << std::flush;
       ++finished;
       busy += res.wall;
