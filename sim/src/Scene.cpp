@@ -772,8 +772,20 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
   }
   if (s.fluid.empty() && s.inflows.empty())
     throw InputError(file, "/fluid", "the scene has no water: give fluid boxes or an inflow");
-  forEach("obstacles", "/obstacles/*",
-          [&](const SectionReader& r, const std::string&) { s.obstacles.push_back(readBox(r, file, dim)); });
+  forEach("obstacles", "/obstacles/*", [&](const SectionReader& r, const std::string& ptr) {
+    s.obstacles.push_back(readBox(r, file, dim));
+    // Distance walls: water on two sides of a thin solid would see itself through it (particles rest
+    // l0/2 from each face, and the operators reach the largest radius).
+    const double thickness = (s.obstacles.back().max - s.obstacles.back().min).head(dim).minCoeff();
+    const double reach = (std::max(s.reGradient, s.reLaplacian) - 1.0) * s.l0;
+    if (s.walls == WallModel::Distance && thickness < reach) {
+      std::ostringstream m;
+      m << "the solid box is " << thickness << " m thick, thinner than the distance walls' reach (" << reach
+        << " m: the largest radius less l0): the water on its two sides would see each other "
+        << "through it; make it thicker or use \"walls\": \"particles\"";
+      throw InputError(file, ptr, m.str());
+    }
+  });
 
   // Geometry checks: fluid inside the tank, not overlapping obstacles or other fluid.
   const double eps = 1e-9 * s.l0;

@@ -126,6 +126,26 @@ TEST(Scene, FluidOverlappingAWall) {
   EXPECT_NE(message.find("overlaps the solid box /obstacles/0"), std::string::npos);
 }
 
+// Distance walls need no solid layers, but a solid box thinner than their reach (the largest radius less
+// l0: 2.1 l0 at the default radii) is refused by name.
+TEST(Scene, DistanceWallsRefuseABoxThinnerThanTheirReach) {
+  const std::string distance = edited("\"time\"", "\"walls\": \"distance\", \"time\"");
+  auto withObstacle = [&](const std::string& box) {
+    std::string s = distance;
+    return s.insert(s.find("\"fluid\""), "\"obstacles\": [" + box + "], ");
+  };
+  const auto [pointer, message] = errorOf(withObstacle(R"({"min": [0.15, 0], "max": [0.17, 0.1]})"));
+  EXPECT_EQ(pointer, "/obstacles/0");
+  EXPECT_NE(message.find("thinner than the distance walls' reach (0.021 m"), std::string::npos) << message;
+  const Scene thick = parseScene(withObstacle(R"({"min": [0.15, 0], "max": [0.18, 0.1]})"), "ok.json");
+  EXPECT_EQ(thick.walls, WallModel::Distance);
+  EXPECT_EQ(thick.obstacles.size(), 1u);
+  // With particle walls the same thin box loads (its own layers decide).
+  EXPECT_NO_THROW(parseScene(
+      edited("\"fluid\"", "\"obstacles\": [{\"min\": [0.15, 0], \"max\": [0.17, 0.1]}], \"fluid\""),
+      "ok.json"));
+}
+
 // Solid layers: solved walls need the Laplacian radius (3.1 l0 by default), mirrored walls only
 // re_gradient - 1 (1.1 l0), so two layers serve them and one does not.
 TEST(Scene, SolidLayersFollowTheWallModel) {
