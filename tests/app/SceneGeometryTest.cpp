@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <tuple>
 #include <utility>
 
 #include "RunBinary.hpp"
@@ -32,6 +33,33 @@ fs::path scratch(const std::string& name) {
   return d;
 }
 
+/// Runs `scene` to `until` (s), checking every 0.1 s that no fluid centre is inside one of the scene's
+/// meshes; returns the fluid count at the end.
+std::size_t expectNoFluidInsideTheMeshes(const sim::Scene& scene, const app::SceneGeometry& g, double until) {
+  auto sim = app::createSimulation(scene, g);
+  std::size_t fluid = 0;
+  while (sim->time() < until - 1e-9) {
+    const double next = std::min(until, sim->time() + 0.1);
+    while (sim->time() < next - 1e-9) sim->step(next - sim->time());
+    const sim::Snapshot s = sim->snapshot();
+    fluid = sim->particleCount(sim::ParticleType::Fluid);
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (s.types[i] != sim::ParticleType::Fluid) continue;
+      const Eigen::Vector3d p = s.positions[i].cast<double>();
+      for (const auto& solid : g.solids) {
+        bool inBounds = true;
+        for (int a = 0; a < 3; ++a)
+          inBounds = inBounds && p[a] >= solid.bounds.min[a] && p[a] <= solid.bounds.max[a];
+        if (!inBounds) continue;
+        EXPECT_GT(solid.distance(p), 0.0)
+            << "fluid inside " << solid.name << " at " << p.transpose() << ", t = " << sim->time();
+        if (!(solid.distance(p) > 0.0)) return fluid;
+      }
+    }
+  }
+  return fluid;
+}
+
 }  // namespace
 
 TEST(SceneGeometry, FloodRoomFurnitureKeepsTheWaterOut) {
@@ -51,32 +79,33 @@ TEST(SceneGeometry, FloodRoomFurnitureKeepsTheWaterOut) {
   EXPECT_NEAR(distance("floor", {2.0, 2.0, 0.1}), 0.1, 0.01);
   EXPECT_LT(distance("walls", {5.1, 2.0, 0.5}), 0.0);
 
-  auto sim = app::createSimulation(scene, g);
-  EXPECT_GT(sim->particleCount(sim::ParticleType::Wall), 5000u);
-  EXPECT_GT(sim->particleCount(sim::ParticleType::Dummy), 1000u);
-  // By 1.2 s the water has crossed the room past the chairs and table legs: no fluid centre is inside a mesh.
-  int checks = 0;
-  std::size_t fluid = 0;
-  while (sim->time() < 1.2 - 1e-9) {
-    const double next = std::min(1.2, sim->time() + 0.1);
-    while (sim->time() < next - 1e-9) sim->step(next - sim->time());
-    const sim::Snapshot s = sim->snapshot();
-    fluid = sim->particleCount(sim::ParticleType::Fluid);
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      if (s.types[i] != sim::ParticleType::Fluid) continue;
-      const Eigen::Vector3d p = s.positions[i].cast<double>();
-      for (const auto& solid : g.solids) {
-        bool inBounds = true;
-        for (int a = 0; a < 3; ++a) inBounds = inBounds && p[a] >= solid.bounds.min[a] && p[a] <= solid.bounds.max[a];
-        if (!inBounds) continue;
-        ASSERT_GT(solid.distance(p), 0.0) << "fluid inside " << solid.name << " at " << p.transpose()
-                                          << ", t = " << sim->time();
-      }
-    }
-    ++checks;
+  {
+    auto sim = app::createSimulation(scene, g);
+    EXPECT_GT(sim->particleCount(sim::ParticleType::Wall), 5000u);
+    EXPECT_GT(sim->particleCount(sim::ParticleType::Dummy), 1000u);
   }
-  EXPECT_EQ(checks, 12);
-  EXPECT_GT(fluid, 700u);  // the inflow ran: 800 particles a second
+  // By 1.2 s the water has crossed the room past the chairs and table legs: no fluid centre is inside a mesh.
+  EXPECT_GT(expectNoFluidInsideTheMeshes(scene, g, 1.2), 700u);  // the inflow ran: 800 particles a second
+}
+
+// The same room with distance walls (sim/src/DistanceWalls.hpp): no solid particle, and the meshes' sampled
+// distance keeps the water out of the furniture as their particles do; tsunami_street's buildings and
+// car the same through its bore's arrival.
+TEST(SceneGeometry, DistanceWallsKeepTheWaterOutOfTheRoomScenesMeshes) {
+  for (const auto& [name, until, least] :
+       {std::tuple<std::string, double, std::size_t>{"flood_room", 1.2, 700},
+        {"tsunami_street", 1.5, 3000}}) {
+    sim::Scene scene = sim::loadScene(asset("scenes/" + name + ".json"));
+    scene.walls = sim::WallModel::Distance;
+    const app::SceneGeometry g = app::loadSceneGeometry(scene);
+    {
+      auto sim = app::createSimulation(scene, g);
+      EXPECT_EQ(sim->particleCount(sim::ParticleType::Wall) + sim->particleCount(sim::ParticleType::Dummy),
+                0u)
+          << name;
+    }
+    EXPECT_GT(expectNoFluidInsideTheMeshes(scene, g, until), least) << name;
+  }
 }
 
 // The room scenes step at Courant 0.5 (the method's default is 0.2): the same water in 2.5x fewer steps.
