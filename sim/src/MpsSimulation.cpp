@@ -404,6 +404,10 @@ class MpsSimulation final : public Simulation {
   /// (wall centres l0/2 behind the surface, water l0/2 in front) for surfaces between sites, and a layer
   /// for thin parts. Fluid is kept this far (in l0) from a mesh's surface (keepOutOfSolids).
   static constexpr double kSolidMargin = 0.25;
+  /// Distance walls: the distance from a solid, in l0, within which a fluid particle approaching it collides.
+  /// Distance walls: fluid particles approaching a solid collide with it within this distance, in l0 (a
+  /// tenth: at a quarter, the still-water tests' free surface moved 0.55 % of H instead of 0.33 %).
+  static constexpr double kWallCollision = 0.1;
   /// The solid field's sample spacing, in l0.
   static constexpr double kSolidFieldSpacing = 0.5;
   /// Size limits (checkSize): particles, with 32-bit neighbour lists of up to 128 entries a particle; cells
@@ -1001,6 +1005,23 @@ void MpsSimulation<Dim>::collide(double dt) {
       }
     if (!any) break;
   }
+  // Distance walls: a fluid particle closer to a solid than kWallCollision l0 and approaching it loses its
+  // approaching velocity with the same restitution, as against a wall particle. A surface particle (P = 0)
+  // feels no pressure from the wall and would drift into it, and into a corner, where it enters the system
+  // with the walls' number density (the 2D dam break at l0 = 0.003: a particle 0.1 l0 from both walls of
+  // the far corner took 179 kPa and the run blew up).
+  if (walls_.empty()) return;
+  parallelFor(n, [&](std::size_t i) {
+    if (type_[i] != ParticleType::Fluid || driven_[i]) return;
+    Vec normal;
+    if (!(solidDistance(xStar_[i], normal) < kWallCollision * l0_)) return;
+    const double into = vStar_[i].dot(normal);
+    if (!(into < 0.0)) return;
+    const Vec dv = -(1.0 + e) * into * normal;
+    vStar_[i] += dv;
+    xStar_[i] += dt * dv;
+    dv_[i] += dv;
+  });
 }
 
 template <int Dim>
@@ -1060,6 +1081,15 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
                                     : Ops::centroidOffset(type_, nb))
                                       .norm() > offsetLimit);
     surface_[i] = candidate && n_[i] < seedBeta * n0;
+    // Beside a distance wall with no fluid neighbour in the Laplacian radius, a particle is spray on the
+    // wall: its number density is the wall's, and as an unknown coupled to nothing but the dry wall its
+    // pressure would be its source over a vanishing diagonal (a lone particle in a dam break's far corner
+    // took 179 kPa and left at 24 m/s). It is surface.
+    if (wall && !surface_[i]) {
+      bool alone = true;
+      for (auto q = wide.begin(); alone && q != wide.end(); ++q) alone = type_[(*q).j] != ParticleType::Fluid;
+      if (alone) surface_[i] = 1;
+    }
     candidate_[i] = candidate && !surface_[i] ? kCandidate : kNotCandidate;
     // Role in the pressure system. Surface particles are Dirichlet (P = 0; this includes wall particles
     // above the water line). Wall particles with no fluid within the Laplacian radius take no part, like
