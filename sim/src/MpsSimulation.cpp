@@ -307,13 +307,15 @@ class MpsSimulation final : public Simulation {
   bool distanceWalls() const { return scene_.walls == WallModel::Distance; }
   /// The solids' signed distance at x (m, positive in the fluid; +infinity with none) and outward normal:
   /// the tank's and obstacles' exact one and the meshes' sampled one, the nearest.
-  double solidDistance(const Vec& x, Vec& normal) const {
+  /// The meshes' normal (six samples of their field) only where their distance is below `normalWithin`.
+  double solidDistance(const Vec& x, Vec& normal,
+                       double normalWithin = std::numeric_limits<double>::infinity()) const {
     double phi = solidBoxes_.distance(x, normal);
     if (!solidField_.empty()) {
       const double mesh = solidField_.value(x);
       if (mesh < phi) {
         phi = mesh;
-        normal = solidField_.normal(x);
+        normal = mesh < normalWithin ? solidField_.normal(x) : Vec(Vec::Zero());
       }
     }
     return phi;
@@ -969,6 +971,7 @@ void MpsSimulation<Dim>::collide(double dt) {
   const double dc2 = std::pow(scene_.collisionDistance * l0_, 2);
   const double e = scene_.restitution;
   const std::size_t n = x_.size();
+  const bool walls = !walls_.empty();
   dv_.assign(n, Vec::Zero());
   passDv_.resize(n);
   changed_.assign(n, 1);  // the first pass looks at every pair
@@ -983,6 +986,18 @@ void MpsSimulation<Dim>::collide(double dt) {
       for (std::uint32_t j : neighbours(i)) {
         if (!changed_[i] && !changed_[j]) continue;  // as the previous pass left it: no collision
         dv += collisionOf(i, j, xStar_[j] - xStar_[i], dt, dc2, reach2, e);
+      }
+      // Distance walls, in the first pass: a fluid particle closer to a solid than kWallCollision l0 and
+      // approaching it loses its approaching velocity with the same restitution, as against a wall particle.
+      // A surface particle (P = 0) feels no pressure from the wall and would drift into it, and into a
+      // corner, where it enters the system with the walls' number density (the 2D dam break at l0 =
+      // 0.003: a particle 0.1 l0 from both walls of the far corner took 179 kPa and the run blew up).
+      if (pass == 0 && walls) {
+        Vec normal;
+        if (solidDistance(xStar_[i], normal, kWallCollision * l0_) < kWallCollision * l0_) {
+          const double into = (vStar_[i] + dv).dot(normal);
+          if (into < 0.0) dv -= (1.0 + e) * into * normal;
+        }
       }
       passDv_[i] = dv;
     });
@@ -1005,23 +1020,6 @@ void MpsSimulation<Dim>::collide(double dt) {
       }
     if (!any) break;
   }
-  // Distance walls: a fluid particle closer to a solid than kWallCollision l0 and approaching it loses its
-  // approaching velocity with the same restitution, as against a wall particle. A surface particle (P = 0)
-  // feels no pressure from the wall and would drift into it, and into a corner, where it enters the system
-  // with the walls' number density (the 2D dam break at l0 = 0.003: a particle 0.1 l0 from both walls of
-  // the far corner took 179 kPa and the run blew up).
-  if (walls_.empty()) return;
-  parallelFor(n, [&](std::size_t i) {
-    if (type_[i] != ParticleType::Fluid || driven_[i]) return;
-    Vec normal;
-    if (!(solidDistance(xStar_[i], normal) < kWallCollision * l0_)) return;
-    const double into = vStar_[i].dot(normal);
-    if (!(into < 0.0)) return;
-    const Vec dv = -(1.0 + e) * into * normal;
-    vStar_[i] += dv;
-    xStar_[i] += dt * dv;
-    dv_[i] += dv;
-  });
 }
 
 template <int Dim>
