@@ -3,6 +3,10 @@ add_library(mpscave_sim STATIC
   src/Scene.cpp
   src/NeighbourGrid.cpp
   src/MpsSimulation.cpp
+  src/ParticleSetup.cpp
+  src/NeighbourPairs.cpp
+  src/Prediction.cpp
+  src/PressureStep.cpp
   src/PressureSolver.cpp
   src/CholmodSolver.cpp
   src/ParticleOutput.cpp
