@@ -107,6 +107,13 @@ void MpsSimulation<Dim>::checkSize(const std::vector<SolidShape>& solids, double
                      "the meshes' distance field over the domain would have " + count(samples) +
                          " samples (every l0/2); at most " + count(kMaxGridCells) +
                          " (1 GiB): make the domain smaller or l0 larger");
+  // Distance walls: their map indexes a node every l0 over the domain and its margin (four bytes a node).
+  const double nodes = span(scene_.domain, reMax_ + 2.0 * l0_, l0_, 2.0);
+  if (distanceWalls() && nodes > static_cast<double>(kMaxGridCells))
+    throw InputError(scene_.file, "/domain",
+                     "the distance walls' map over the domain would have " + count(nodes) +
+                         " nodes (every l0); at most " + count(kMaxGridCells) +
+                         " (1 GiB): make the domain smaller or l0 larger");
 }
 
 template <int Dim>

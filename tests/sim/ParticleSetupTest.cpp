@@ -134,6 +134,15 @@ TEST(ParticleSetup, ScenesTooLargeAreRefusedAtOnce) {
   EXPECT_EQ(fieldPointer, "/domain");
   EXPECT_NE(fieldMessage.find("distance field"), std::string::npos) << fieldMessage;
 
+  // 3D with distance walls: the grid fits (cells of 1.1 l0), the walls' map, a node every l0, would not.
+  Scene distance = test::shippedScene("dam_break_3d.json");
+  distance.walls = WallModel::Distance;
+  distance.domain.max = Eigen::Vector3d::Constant(345 * distance.l0);  // 690 l0 across
+  distance.domain.min = -distance.domain.max;
+  const auto [mapPointer, mapMessage] = refusal(distance);
+  EXPECT_EQ(mapPointer, "/domain");
+  EXPECT_NE(mapMessage.find("distance walls' map"), std::string::npos) << mapMessage;
+
   // The shipped scenes are far inside the limits.
   for (const char* name : {"dam_break_2d.json", "dam_break_3d.json", "hydrostatic_2d.json"})
     EXPECT_NO_THROW(Simulation::create(test::shippedScene(name))) << name;
