@@ -15,6 +15,7 @@
 #include "VrCommands.hpp"
 #include "mpscave/render/EglContext.hpp"
 #include "mpscave/render/Surface.hpp"
+#include "mpscave/render/TriangleMesh.hpp"
 #include "mpscave/sim/Errors.hpp"
 #include "mpscave/sim/Scene.hpp"
 #include "mpscave/vr/Display.hpp"
@@ -213,6 +214,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   } catch (const mpscave::render::SurfaceInputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const mpscave::render::MeshFileError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   } catch (const mpscave::render::GraphicsUnavailable& e) {

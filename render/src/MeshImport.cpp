@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "mpscave/render/MeshImport.hpp"
+#include "mpscave/render/TriangleMesh.hpp"
 
 namespace mpscave::render {
 
@@ -18,9 +19,8 @@ SceneMesh importMesh(const std::string& path, const ImportOptions& o) {
                                                      aiProcess_PreTransformVertices |
                                                      aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
   if (!scene || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || scene->mNumMeshes == 0)
-    throw std::runtime_error(
-        path + ": cannot import mesh: " +
-        (scene ? std::string("no triangle meshes in the file") : importer.GetErrorString()));
+    throw MeshFileError(path + ": cannot import mesh: " +
+                        (scene ? std::string("no triangle meshes in the file") : importer.GetErrorString()));
   // File axes to scene axes: y-up files rotate +90 degrees about x into z-up scenes (and back).
   Eigen::Matrix3f axes = Eigen::Matrix3f::Identity();
   if (o.fileUp == UpAxis::Y && o.sceneUp == UpAxis::Z) axes << 1, 0, 0, 0, 0, -1, 0, 1, 0;
@@ -53,7 +53,7 @@ SceneMesh importMesh(const std::string& path, const ImportOptions& o) {
       haveColour = true;
     }
   }
-  if (out.mesh.empty()) throw std::runtime_error(path + ": the file holds no triangles");
+  if (out.mesh.empty()) throw MeshFileError(path + ": the file holds no triangles");
   return out;
 }
 

@@ -122,8 +122,8 @@ void writeMesh(const TriangleMesh& mesh, const std::string& path) {
 
 TriangleMesh readPly(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open mesh file");
-  auto fail = [&](const std::string& what) -> void { throw std::runtime_error(path + ": " + what); };
+  if (!in) throw MeshFileError(path + ": cannot open mesh file");
+  auto fail = [&](const std::string& what) -> void { throw MeshFileError(path + ": " + what); };
   std::string line;
   std::getline(in, line);
   if (line != "ply") fail("not a PLY file");

@@ -242,6 +242,50 @@ TEST_F(SimulateCommand, RenderWritesPngsAndReportsMissingGraphics) {
   EXPECT_FALSE(fs::exists(dir_ / "none.png"));
 }
 
+// Every reader of user files reports a bad file as bad input: exit 2, the file named, nothing written.
+// Meshes (the PLY reader and assimp's formats), particle snapshots (VTU), caches and tracking logs.
+TEST_F(SimulateCommand, BadUserFilesExitWith2NamingTheFile) {
+  auto expectBadInput = [&](const std::string& arguments, const std::string& file, const std::string& what) {
+    const Result r = run(arguments);
+    EXPECT_EQ(r.code, 2) << arguments << "\n" << r.output;
+    EXPECT_NE(r.output.find(file), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(what), std::string::npos) << r.output;
+  };
+  // A PLY whose vertices lack y and z.
+  const std::string ply = (dir_ / "flat.ply").string();
+  std::ofstream(ply) << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nelement face 1\n"
+                        "property list uchar int vertex_indices\nend_header\n0\n1\n2\n3 0 1 2\n";
+  expectBadInput("render --mesh " + ply + " --out " + (dir_ / "m.png").string(), ply,
+                 "expected vertex x y z");
+  expectBadInput("render --mesh " + (dir_ / "missing.ply").string() + " --out " + (dir_ / "m.png").string(),
+                 "missing.ply", "cannot open mesh file");
+  // Not a mesh in a format assimp reads (OBJ), as a static scene mesh.
+  const std::string obj = (dir_ / "garbage.obj").string();
+  std::ofstream(obj) << "this is not a mesh\n";
+  const std::string scene = writeScene(kTiny);
+  ASSERT_EQ(run("simulate " + scene + " --out " + (dir_ / "out").string() + " --quiet").code, 0);
+  const std::string vtu = (dir_ / "out" / "particles_00002.vtu").string();
+  expectBadInput("render --snapshot " + vtu + " --static " + obj + " --out " + (dir_ / "s.png").string(), obj,
+                 "cannot import mesh");
+  EXPECT_FALSE(fs::exists(dir_ / "m.png"));
+  EXPECT_FALSE(fs::exists(dir_ / "s.png"));
+  // A damaged snapshot, cache and tracking log.
+  const std::string badVtu = (dir_ / "bad.vtu").string();
+  std::ofstream(badVtu) << "<VTKFile type=\"PolyData\">\n";
+  expectBadInput("render --snapshot " + badVtu + " --out " + (dir_ / "b.png").string(), badVtu,
+                 "UnstructuredGrid");
+  const std::string badCache = (dir_ / "bad.mpscache").string();
+  std::ofstream(badCache) << "not a cache";
+  expectBadInput("play " + badCache + " --display " + std::string(MPSCAVE_ASSETS) +
+                     "/displays/hmd.json --frames 1 --out " + (dir_ / "p").string(),
+                 badCache, "particle cache");
+  const std::string badLog = (dir_ / "bad_log.csv").string();
+  std::ofstream(badLog) << "not a tracking log\n";
+  expectBadInput("render --snapshot " + vtu + " --display " + std::string(MPSCAVE_ASSETS) +
+                     "/displays/cave4.json --tracking replay:" + badLog + " --out " + (dir_ / "t").string(),
+                 badLog, "");
+}
+
 // `mpscave render --display`: a snapshot through a CAVE with a scripted head writes every wall's eye
 // images, the unfolded CAVE and a summary; a head outside a wall skips that wall with a message; bad
 // display files exit 2 naming the file and the wall. `mpscave display` prints the frusta; `mpscave

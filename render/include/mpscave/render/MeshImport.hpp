@@ -17,8 +17,8 @@ struct ImportOptions {
   Eigen::Vector3f colour{0.7f, 0.7f, 0.7f};               ///< used when the file has no diffuse colour
 };
 
-/// All meshes of the file, merged, with the file's first diffuse colour. Throws std::runtime_error
-/// naming the file and assimp's message.
+/// All meshes of the file, merged, with the file's first diffuse colour. Throws MeshFileError
+/// (TriangleMesh.hpp) naming the file and assimp's message.
 SceneMesh importMesh(const std::string& path, const ImportOptions& options = {});
 
 }  // namespace mpscave::render

@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -38,8 +39,15 @@ void writePly(const TriangleMesh& mesh, const std::string& path);
 /// Wavefront OBJ with `v`, `vn` and `f a//a b//b c//c` lines. Written atomically.
 void writeObj(const TriangleMesh& mesh, const std::string& path);
 
+/// A mesh file that cannot be read (missing, not a mesh, damaged): the message names the file and what is
+/// wrong. Bad input, as a scene file's errors are (exit code 2 from the binary).
+class MeshFileError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// Reads a PLY written by writePly (binary little-endian or ASCII, vertex x y z [nx ny nz], triangle
-/// faces). Throws std::runtime_error naming the file and what is wrong.
+/// faces). Throws MeshFileError naming the file and what is wrong.
 TriangleMesh readPly(const std::string& path);
 
 /// True when `path` ends with `suffix` (e.g. ".png"); the one extension check of the commands.
