@@ -12,6 +12,7 @@
 #include <thread>
 #include <tuple>
 
+#include "SceneGeometry.hpp"
 #include "SurfaceCommand.hpp"
 #include "mpscave/render/Camera.hpp"
 #include "mpscave/render/EglContext.hpp"
@@ -22,8 +23,8 @@
 #include "mpscave/sim/ParticleOutput.hpp"
 #include "mpscave/vr/Display.hpp"
 #include "mpscave/vr/Navigation.hpp"
-#include "mpscave/vr/OpenXr.hpp"
 #include "mpscave/vr/Offscreen.hpp"
+#include "mpscave/vr/OpenXr.hpp"
 #include "mpscave/vr/Tracking.hpp"
 
 namespace mpscave::app {
@@ -73,6 +74,12 @@ Content loadContent(const RenderOptions& o) {
       render::SurfaceReconstructor reconstructor(s);
       c.water = reconstructFrom(reconstructor, *c.snapshot, o.snapshot).mesh;
     }
+  }
+  if (c.scene) {
+    // The scene's meshes, tank floor and obstacles, drawn as `run` and `play` draw them, in its up axis;
+    // --static adds to them.
+    if (!c.snapshot) c.planar = c.scene->dimension == 2;
+    c.statics = sceneStatics(*c.scene);
   }
   if (!o.up.empty()) c.planar = o.up == "y";  // y up: the 2D slabs' convention
   for (const auto& path : o.statics) {

@@ -116,7 +116,9 @@ int main(int argc, char** argv) {
                   "Show the snapshot's particles coloured by this field "
                   "(pressure, speed, type, number_density, surface)");
   ren->add_flag("--all-particles", render.allParticles, "Particle view: wall and dummy particles too");
-  ren->add_option("--scene", render.scene, "Scene file whose /water_surface settings build the surface");
+  ren->add_option("--scene", render.scene,
+                  "Scene file: its /water_surface settings build the surface, its meshes, tank floor and "
+                  "obstacles are drawn (--static adds to them), its /viewer places the camera");
   ren->add_option("--static", render.statics, "Static scene meshes (OBJ, glTF, PLY, STL)");
   ren->add_option("--static-up", render.staticUp, "Up axis of the static mesh files: y (default) or z")
       ->check(CLI::IsMember({"y", "z"}));

@@ -184,6 +184,36 @@ TEST(SceneGeometry, BadMeshesAreNamedByTheirPointer) {
   EXPECT_EQ(pointerOf("garbage.obj", message), "/meshes/0/file");
 }
 
+// `render --scene` draws the scene's solids as `run` and `play` do (here a 3D tank's floor and a box
+// obstacle), with --static adding to them: the same snapshot and camera with and without the scene differ
+// where the solids stand.
+TEST(SceneGeometry, RenderWithASceneDrawsItsSolids) {
+  const fs::path dir_ = scratch("render_scene");
+  const std::string scene = (dir_ / "scene.json").string();
+  std::ofstream(scene) << R"({
+    "format": "mpscave-scene", "version": 1, "dimension": 3, "l0": 0.04,
+    "time": {"end": 0.02, "output_interval": 0.02}, "kernel": {"re_laplacian": 2.1},
+    "tank": {"min": [0, 0, 0], "max": [1.0, 0.6, 0.6], "open": ["top"], "wall_layers": 1, "dummy_layers": 2},
+    "fluid": [{"min": [0, 0, 0], "max": [0.2, 0.6, 0.3]}],
+    "obstacles": [{"min": [0.5, 0.1, 0], "max": [0.8, 0.5, 0.4]}],
+    "viewer": {"position": [0.5, -1.5, 0], "look_at": [0.5, 0.3, 0.2]}
+  })";
+  ASSERT_EQ(test::run("simulate " + scene + " --out " + (dir_ / "out").string() + " --quiet").code, 0);
+  const std::string vtu = (dir_ / "out" / "particles_00001.vtu").string();
+  const std::string camera = " --size 96x64 --viewer 0.5,-1.5,0.8 --look-at 0.5,0.3,0.2";
+  test::Result r = test::run("render --snapshot " + vtu + camera + " --out " + (dir_ / "bare.png").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = test::run("render --snapshot " + vtu + " --scene " + scene + camera + " --out " +
+                (dir_ / "scene.png").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const render::Image bare = render::readPng((dir_ / "bare.png").string());
+  const render::Image withScene = render::readPng((dir_ / "scene.png").string());
+  const auto c = render::compareImages(bare, withScene, 24);
+  std::printf("render --scene: %.1f %% of the pixels differ from the render without it\n",
+              100.0 * c.differingFraction);
+  EXPECT_GT(c.differingFraction, 0.05) << "the obstacle and the tank's floor are not drawn";
+}
+
 // dam_break_3d at t = 0.05 s through cave4 with the default head, the floor wall's left eye (the channel
 // lies on the floor screen, 0.6 m in front of the viewer's feet): golden image
 // tests/app/golden/dam_break_3d_cave4.png (tolerance 8 per channel, at most 1 % of pixels off: the water
