@@ -56,9 +56,12 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
                                              : tank->solidLayers() * l0_;
   solidBoxes_ = SolidBoxes<Dim>(tank, thickness, scene.obstacles);
   if (distanceWalls() && (tank || !scene.obstacles.empty() || !solids.empty()))
-    walls_ = DistanceWalls<Dim>([this](const Vec& x, Vec& n) { return solidDistance(x, n); }, domainMin_,
-                                domainMax_, Vec(latticeOrigin_.head<Dim>() + Vec::Constant(0.5 * l0_)), l0_,
-                                reGrad_, reLap_);
+    // The meshes' normal (six samples of their field) only where the map can use it: within the largest
+    // radius and a node cell's diagonal.
+    walls_ = DistanceWalls<Dim>(
+        [this, within = reMax_ + 2.0 * l0_](const Vec& x, Vec& n) { return solidDistance(x, n, within); },
+        domainMin_, domainMax_, Vec(latticeOrigin_.head<Dim>() + Vec::Constant(0.5 * l0_)), l0_, reGrad_,
+        reLap_);
 }
 
 template <int Dim>

@@ -51,9 +51,9 @@ std::size_t expectNoFluidInsideTheMeshes(const sim::Scene& scene, const app::Sce
         for (int a = 0; a < 3; ++a)
           inBounds = inBounds && p[a] >= solid.bounds.min[a] && p[a] <= solid.bounds.max[a];
         if (!inBounds) continue;
-        EXPECT_GT(solid.distance(p), 0.0)
-            << "fluid inside " << solid.name << " at " << p.transpose() << ", t = " << sim->time();
-        if (!(solid.distance(p) > 0.0)) return fluid;
+        const double distance = solid.distance(p);
+        EXPECT_GT(distance, 0.0) << "fluid inside " << solid.name << " at " << p.transpose() << ", t = " << sim->time();
+        if (!(distance > 0.0)) return fluid;
       }
     }
   }
