@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
       ->delimiter(',')
       ->check(CLI::IsMember(solverWords()));
   app.add_option("--walls", walls,
-                 "Wall models to compare side by side: solved (the scenes' own), mirrored (README, Walls), "
+                 "Wall models to compare side by side: solved (the scenes' own), mirrored (docs/method-as-implemented.md, Walls), "
                  "distance (solids as distance fields, no solid particles)")
       ->delimiter(',')
       ->check(CLI::IsMember({"solved", "mirrored", "distance"}));

@@ -1,6 +1,6 @@
 #pragma once
 // Solids as signed distance fields: what a solid gives a fluid particle's MPS operators, without solid
-// particles (README, Walls: distance walls).
+// particles (docs/method-as-implemented.md, Walls: distance walls).
 //
 // A particle wall is a lattice of wall and dummy particles filling the solid; each fluid particle sums
 // over those within its radii. Here the same sums come from the solid's signed distance phi (positive in

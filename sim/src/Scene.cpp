@@ -76,7 +76,7 @@ const std::vector<Section>& schema() {
             "\"particles\"",
             "How solids act on the water: particles (wall and dummy particles; their pressure per "
             "/pressure/walls) or distance (solids as signed distance fields: no solid particles, the wall's "
-            "share of each operator from the distance and a volume map; README, Walls).",
+            "share of each operator from the distance and a volume map; docs/method-as-implemented.md, Walls).",
             -kInf,
             kInf,
             false,
@@ -188,7 +188,7 @@ const std::vector<Section>& schema() {
             "Wall particles' pressure: solved (unknowns of the system, like the fluid's) or mirrored (a "
             "fluid "
             "particle gives its wall and dummy neighbours its own pressure plus the hydrostatic difference "
-            "rho0 g.r, zero where that is negative: a Neumann wall; solids leave the system; README, Walls).",
+            "rho0 g.r, zero where that is negative: a Neumann wall; solids leave the system; docs/method-as-implemented.md, Walls).",
             -kInf,
             kInf,
             false,

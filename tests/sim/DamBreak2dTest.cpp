@@ -60,7 +60,7 @@ TEST(DamBreak2d, SurgeFrontFollowsMartinMoyce) {
   expectFrontFollowsMartinMoyce(test::shippedScene("dam_break_2d.json"), "walls solved");
 }
 
-// The room scenes' wall model (README, Walls): the same flow with the walls' pressure mirrored from the
+// The room scenes' wall model (docs/method-as-implemented.md, Walls): the same flow with the walls' pressure mirrored from the
 // fluid (measured: 16.3 % unshifted, 1.8 % after dT = -0.28; solved walls 18.0 %, 1.5 %, dT = -0.32).
 TEST(DamBreak2d, SurgeFrontFollowsMartinMoyceWithMirroredWalls) {
   Scene scene = test::shippedScene("dam_break_2d.json");

@@ -303,7 +303,7 @@ StillWater3d stillWater3d(int wallLayers, int dummyLayers, double maxDt,
 // neighbour's, so the bottom pressure is that of two wall layers (measured 3,990 against 3,974 Pa). At
 // the largest step the room scenes take at rest (0.02 s) the four corner particles of either tank drift
 // into the corners and down (solved walls hold the water through its compression, which grows with the
-// step: README, Walls); the solids' guard (keepOutOfSolids) holds them on the floor's surface.
+// step: docs/method-as-implemented.md, Walls); the solids' guard (keepOutOfSolids) holds them on the floor's surface.
 // Without it, with one wall layer they came 0.019 m past it (3,920 Pa at the bottom), and with two wall
 // layers and one dummy layer they sank through the floor and the run failed at 0.5 s.
 TEST(Hydrostatic, OneWallLayerIn3dGivesTheBottomPressureOfTwoAndBothHoldTheWaterAtTheLargestStep) {
@@ -322,7 +322,7 @@ TEST(Hydrostatic, OneWallLayerIn3dGivesTheBottomPressureOfTwoAndBothHoldTheWater
   EXPECT_NEAR(one.bottomPressure / two.bottomPressure, 1.0, 0.015);
   EXPECT_NEAR(oneLargeStep.bottomPressure / two.bottomPressure, 1.0, 0.015);
   EXPECT_NEAR(twoLargeStep.bottomPressure / two.bottomPressure, 1.0, 0.015);
-  // The compression that carries the water's weight (README, Walls): at the still-water tests' step the
+  // The compression that carries the water's weight (docs/method-as-implemented.md, Walls): at the still-water tests' step the
   // bottom layer sits within 0.1 l0 of its lattice height (measured 0.006 m below it with either wall).
   EXPECT_LT(std::max(0.05 - one.bottomHeight, 0.05 - two.bottomHeight), 0.01);
   EXPECT_EQ(two.outside + one.outside + oneLargeStep.outside + twoLargeStep.outside, 0u);
@@ -330,7 +330,7 @@ TEST(Hydrostatic, OneWallLayerIn3dGivesTheBottomPressureOfTwoAndBothHoldTheWater
   EXPECT_LE(std::max({two.deepest, one.deepest, oneLargeStep.deepest, twoLargeStep.deepest}), 1e-6f);
 }
 
-// Mirrored walls (the room scenes' model, README, Walls) with one wall and one dummy layer, as the rooms
+// Mirrored walls (the room scenes' model, docs/method-as-implemented.md, Walls) with one wall and one dummy layer, as the rooms
 // have them: the bottom pressure of solved walls (measured 3,911 and 3,956 Pa against 3,974), and the water
 // stays inside the first wall layer at the largest step. Before the mirrored pressure was held at zero
 // above the water (the hydrostatic extrapolation gave the dry walls there a suction), the water crept up
