@@ -132,22 +132,27 @@ TEST(Hydrostatic, DistanceWallsSettleToTheExactSolutionWithoutSolidParticles) {
   expectStillWater(scene, "distance walls", {0.01, 0.05, 0.005});
 }
 
-// The same in 3D, 0.3 x 0.3 m across and 0.4 m deep at l0 = 0.02 m (20 layers). Not yet to the 2D bounds:
-// measured -1.7 % at the bottom, a worst RMS of 15 % and the surface within 0.8 % of H; mirrored particle
-// walls (one wall and two dummy layers) give -2.9 %, 9.7 % and 1.5 % in the same tank. Both are noisiest
-// in the vertical edges, where the water's surface meets two walls.
+// The same in 3D, a column 0.16 x 0.16 m across and 0.5 m deep at l0 = 0.01 m (50 layers, as in 2D), after
+// the same 0.5 s of settling. Measured over 1 s: -0.48 % at the bottom, a worst lower-half RMS of 5.95 %
+// (the first snapshots after settling; later ones 2-4 %), the surface within 0.43 % of H (0.59 % over 2 s);
+// solved particle walls in the same column: -2.54 %, 4.49 %, 1.45 %; mirrored ones: -2.02 %, 8.81 %,
+// 1.21 %. At 20 layers (l0 = 0.02 m, 0.3 m across) all three are noisier (distance walls 15.6 % RMS,
+// solved 7.3 %, mirrored 9.7 %): the pressure noise of the number-density source grows as (l0/dt)^2 at
+// the same step, and a narrow column (0.1 m, ten particles across) is noisiest with distance walls
+// (46 % RMS against solved walls' 5.4 %): its fluid slides along the smooth walls' vertical edges, where
+// a particle wall's lattice holds it.
 TEST(Hydrostatic, DistanceWallsIn3dSettleToTheExactSolutionWithoutSolidParticles) {
   const Scene scene = parseScene(R"({
-    "format": "mpscave-scene", "version": 1, "dimension": 3, "l0": 0.02, "walls": "distance",
+    "format": "mpscave-scene", "version": 1, "dimension": 3, "l0": 0.01, "walls": "distance",
     "time": {"end": 1.0, "output_interval": 0.025, "courant": 0.2, "max_dt": 0.002},
     "kernel": {"re_gradient": 2.1, "re_laplacian": 2.1},
-    "tank": {"min": [0, 0, 0], "max": [0.3, 0.3, 0.5], "open": ["top"]},
-    "fluid": [{"min": [0, 0, 0], "max": [0.3, 0.3, 0.4]}]
+    "tank": {"min": [0, 0, 0], "max": [0.16, 0.16, 0.6], "open": ["top"]},
+    "fluid": [{"min": [0, 0, 0], "max": [0.16, 0.16, 0.5]}]
   })",
                                  "still_water_3d_distance.json");
   auto sim = Simulation::create(scene);
   EXPECT_EQ(sim->particleCount(ParticleType::Wall) + sim->particleCount(ParticleType::Dummy), 0u);
-  expectStillWater(scene, "distance walls", {0.025, 0.25, 0.012}, 0.4);
+  expectStillWater(scene, "distance walls", {0.01, 0.07, 0.006});
 }
 
 namespace {
