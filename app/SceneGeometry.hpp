@@ -17,7 +17,8 @@ struct SceneGeometry {
 };
 
 /// Reads the scene's meshes and builds their level sets (voxel l0/2). Throws sim::InputError naming the
-/// scene file and /meshes/N for a mesh that cannot be read or encloses no volume.
+/// scene file and /meshes/N for a mesh that cannot be read, is not closed or encloses no volume, and with
+/// distance walls for one with a part thinner than their reach.
 SceneGeometry loadSceneGeometry(const sim::Scene& scene);
 
 /// Only what the display draws (no level sets): for playing a baked cache.

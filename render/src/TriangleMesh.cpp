@@ -1,6 +1,7 @@
 // Mesh measures and files: binary PLY (read and written) and OBJ (written).
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -69,6 +70,35 @@ TopologyDefects topologyDefects(const TriangleMesh& m) {
     if (count > 1) ++d.inconsistentEdges;
     const auto reverse = directed.find({edge.second, edge.first});
     if (reverse == directed.end() || reverse->second != count) ++d.openEdges;
+  }
+  return d;
+}
+
+TopologyDefects solidTopologyDefects(const TriangleMesh& m, Eigen::Vector3f* openEdgeAt) {
+  // Each position's first vertex stands for all vertices there.
+  std::map<std::array<float, 3>, std::uint32_t> first;
+  std::vector<std::uint32_t> welded(m.positions.size());
+  for (std::size_t v = 0; v < m.positions.size(); ++v) {
+    const Eigen::Vector3f& p = m.positions[v];
+    welded[v] =
+        first.emplace(std::array<float, 3>{p.x(), p.y(), p.z()}, static_cast<std::uint32_t>(v)).first->second;
+  }
+  TriangleMesh w;
+  w.indices.reserve(m.indices.size());
+  for (std::uint32_t i : m.indices) w.indices.push_back(welded[i]);
+  const TopologyDefects d = topologyDefects(w);
+  if (openEdgeAt && d.openEdges > 0) {
+    std::map<std::pair<std::uint32_t, std::uint32_t>, int> undirected;
+    for (std::size_t t = 0; t < w.triangleCount(); ++t)
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t a = w.indices[3 * t + k], b = w.indices[3 * t + (k + 1) % 3];
+        ++undirected[{std::min(a, b), std::max(a, b)}];
+      }
+    for (const auto& [edge, count] : undirected)
+      if (count != 2) {
+        *openEdgeAt = 0.5f * (m.positions[edge.first] + m.positions[edge.second]);
+        break;
+      }
   }
   return d;
 }

@@ -50,13 +50,29 @@ void MpsSimulation<Dim>::generateParticles(const std::vector<SolidShape>& solids
     return false;
   };
   std::vector<Vec> fx, fv;
-  for (const auto& f : scene_.fluid)
+  for (std::size_t k = 0; k < scene_.fluid.size(); ++k) {
+    const FluidBox& f = scene_.fluid[k];
+    std::size_t sites = 0, solidSites = 0;
+    std::string solidName;
     forLattice(f.box, 0.0, [&](const Key&, const Eigen::Vector3d& p) {
-      if (inside(f.box, p) && !inSolid(p)) {
+      if (!inside(f.box, p)) return;
+      ++sites;
+      if (!inSolid(p)) {
         fx.push_back(p.head<Dim>());
         fv.push_back(f.velocity.head<Dim>());
+        return;
       }
+      ++solidSites;
+      for (const auto& s : solids)
+        if (solidName.empty() && inside(s.bounds, p) && s.distance(p) < kSolidMargin * l0_)
+          solidName = s.name;
     });
+    // Water that fills round a solid loses the sites inside it; a box wholly inside one would be no water.
+    if (sites > 0 && solidSites == sites)
+      throw InputError(scene_.file, "/fluid/" + std::to_string(k),
+                       "the fluid box lies wholly inside the solid mesh '" + solidName +
+                           "': none of its particles is in the water's space");
+  }
 
   // Solid particles by lattice site; a wall site wins over a dummy site where solids meet.
   std::map<Key, std::pair<ParticleType, Vec>> solid;

@@ -76,7 +76,8 @@ const std::vector<Section>& schema() {
             "\"particles\"",
             "How solids act on the water: particles (wall and dummy particles; their pressure per "
             "/pressure/walls) or distance (solids as signed distance fields: no solid particles, the wall's "
-            "share of each operator from the distance and a volume map; docs/method-as-implemented.md, Walls).",
+            "share of each operator from the distance and a volume map; docs/method-as-implemented.md, "
+            "Walls).",
             -kInf,
             kInf,
             false,
@@ -188,7 +189,8 @@ const std::vector<Section>& schema() {
             "Wall particles' pressure: solved (unknowns of the system, like the fluid's) or mirrored (a "
             "fluid "
             "particle gives its wall and dummy neighbours its own pressure plus the hydrostatic difference "
-            "rho0 g.r, zero where that is negative: a Neumann wall; solids leave the system; docs/method-as-implemented.md, Walls).",
+            "rho0 g.r, zero where that is negative: a Neumann wall; solids leave the system; "
+            "docs/method-as-implemented.md, Walls).",
             -kInf,
             kInf,
             false,
@@ -318,7 +320,9 @@ const std::vector<Section>& schema() {
       {"/meshes/*",
        "A solid from a mesh file (OBJ, glTF, PLY, STL), 3D only: drawn, and turned into wall particles "
        "within l0/4 of its surface and inside it, dummy particles deeper (from its signed distance, an "
-       "OpenVDB level set sampled on the particle lattice). Closed meshes only.",
+       "OpenVDB level set sampled on the particle lattice); with distance walls, that distance is the wall. "
+       "Closed meshes only (every edge shared by two triangles; a hole is refused, naming where), and with "
+       "distance walls no part thinner than their reach ((the largest radius - 1) l0).",
        {
            {"file", Kind::Text, "", nullptr, "Mesh file, relative to the scene file's folder."},
            {"name", Kind::Text, "", "\"\"", "Name (default: the file's stem)."},

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -88,24 +89,75 @@ TEST(SceneGeometry, FloodRoomFurnitureKeepsTheWaterOut) {
   EXPECT_GT(expectNoFluidInsideTheMeshes(scene, g, 1.2), 700u);  // the inflow ran: 800 particles a second
 }
 
-// The same room with distance walls (sim/src/DistanceWalls.hpp): no solid particle, and the meshes' sampled
-// distance keeps the water out of the furniture as their particles do; tsunami_street's buildings and
-// car the same through its bore's arrival.
+// tsunami_street with distance walls (sim/src/DistanceWalls.hpp): no solid particle, and the meshes'
+// sampled distance keeps the water out of its buildings and car through the bore's arrival, as their
+// particles do. flood_room's furniture is thinner than the distance walls' reach at its l0 (a 5 cm table
+// top and 8 cm chair legs and door frame at l0 = 0.1 m, where water on both sides of a part closer than
+// 0.11 m sees itself through it): distance walls refuse it, naming a thin part.
 TEST(SceneGeometry, DistanceWallsKeepTheWaterOutOfTheRoomScenesMeshes) {
-  for (const auto& [name, until, least] :
-       {std::tuple<std::string, double, std::size_t>{"flood_room", 1.2, 700},
-        {"tsunami_street", 1.5, 3000}}) {
-    sim::Scene scene = sim::loadScene(asset("scenes/" + name + ".json"));
+  {
+    sim::Scene scene = sim::loadScene(asset("scenes/tsunami_street.json"));
     scene.walls = sim::WallModel::Distance;
     const app::SceneGeometry g = app::loadSceneGeometry(scene);
     {
       auto sim = app::createSimulation(scene, g);
       EXPECT_EQ(sim->particleCount(sim::ParticleType::Wall) + sim->particleCount(sim::ParticleType::Dummy),
-                0u)
-          << name;
+                0u);
     }
-    EXPECT_GT(expectNoFluidInsideTheMeshes(scene, g, until), least) << name;
+    EXPECT_GT(expectNoFluidInsideTheMeshes(scene, g, 1.5), 3000u);
   }
+  sim::Scene room = sim::loadScene(asset("scenes/flood_room.json"));
+  room.walls = sim::WallModel::Distance;
+  try {
+    app::loadSceneGeometry(room);
+    ADD_FAILURE() << "flood_room's thin furniture was taken for distance walls";
+  } catch (const sim::InputError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("thinner than the distance walls' reach (0.11 m"), std::string::npos) << message;
+    EXPECT_EQ(e.pointer().rfind("/meshes/", 0), 0u) << message;
+  }
+}
+
+// Distance walls refuse a mesh with a part thinner than their reach, as they refuse such a box: a 3 cm
+// plate at l0 = 0.05 m (reach 0.055 m), naming the file, its thickness and where; a 6 cm plate and a cube
+// pass, and particle walls take the thin plate.
+TEST(SceneGeometry, DistanceWallsRefuseAMeshThinnerThanTheirReach) {
+  const fs::path dir = scratch("thin_meshes");
+  auto plate = [&](const std::string& name, double thickness) {
+    // A box 0.6 x 0.6 m across and `thickness` high, wound outward, at z from 0.2 m.
+    std::ofstream f(dir / name);
+    const double z0 = 0.2, z1 = 0.2 + thickness;
+    for (const double z : {z0, z1})
+      f << "v 0 0 " << z << "\nv 0.6 0 " << z << "\nv 0.6 0.6 " << z << "\nv 0 0.6 " << z << "\n";
+    f << "f 1 3 2\nf 1 4 3\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n"
+         "f 5 6 7\nf 5 7 8\n";
+  };
+  plate("thin.obj", 0.03);
+  plate("thick.obj", 0.06);
+  plate("cube.obj", 0.6);
+  auto load = [&](const std::string& file, sim::WallModel walls) {
+    const fs::path path = dir / "scene.json";
+    std::ofstream(path) << R"({"format": "mpscave-scene", "version": 1, "dimension": 3, "l0": 0.05,
+      "time": {"end": 0.1}, "kernel": {"re_gradient": 2.1, "re_laplacian": 2.1},
+      "fluid": [{"min": [0, 0, 0.9], "max": [0.2, 0.2, 1.1]}], "meshes": [{"file": ")"
+                        << file << R"("}], "domain": {"min": [-1, -1, -1], "max": [1, 1, 1.5]}})";
+    sim::Scene scene = sim::loadScene(path.string());
+    scene.walls = walls;
+    std::string message = "(no error)";
+    try {
+      app::loadSceneGeometry(scene);
+    } catch (const sim::InputError& e) {
+      message = e.what();
+      EXPECT_EQ(e.pointer(), "/meshes/0/file");
+    }
+    return message;
+  };
+  const std::string thin = load("thin.obj", sim::WallModel::Distance);
+  EXPECT_NE(thin.find("thin.obj is 0.03"), std::string::npos) << thin;
+  EXPECT_NE(thin.find("thinner than the distance walls' reach (0.055 m"), std::string::npos) << thin;
+  EXPECT_EQ(load("thick.obj", sim::WallModel::Distance), "(no error)");
+  EXPECT_EQ(load("cube.obj", sim::WallModel::Distance), "(no error)");
+  EXPECT_EQ(load("thin.obj", sim::WallModel::Particles), "(no error)");
 }
 
 // The room scenes step at Courant 0.5 (the method's default is 0.2): the same water in 2.5x fewer steps.
@@ -159,6 +211,20 @@ TEST(SceneGeometry, BadMeshesAreNamedByTheirPointer) {
   const fs::path dir = scratch("bad_meshes");
   std::ofstream(dir / "open.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
   std::ofstream(dir / "garbage.obj") << "this is not a mesh\n";
+  // A unit cube wound outward (from outside, counter-clockwise), then with its top missing, then inside out.
+  const std::string cubeVertices = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n";
+  const std::string sides =
+      "f 1 3 2\nf 1 4 3\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
+  std::ofstream(dir / "cube.obj") << cubeVertices << sides << "f 5 6 7\nf 5 7 8\n";
+  std::ofstream(dir / "holed.obj") << cubeVertices << sides;
+  std::string inward;
+  for (std::istringstream lines(sides + "f 5 6 7\nf 5 7 8\n"); lines;) {
+    std::string f;
+    int a = 0, b = 0, c = 0;
+    if (lines >> f >> a >> b >> c)
+      inward += "f " + std::to_string(a) + " " + std::to_string(c) + " " + std::to_string(b) + "\n";
+  }
+  std::ofstream(dir / "inward.obj") << cubeVertices << inward;
   auto sceneWith = [&](const std::string& file) {
     const fs::path path = dir / "scene.json";
     std::ofstream(path) << R"({"format": "mpscave-scene", "version": 1, "dimension": 3, "l0": 0.05,
@@ -180,7 +246,27 @@ TEST(SceneGeometry, BadMeshesAreNamedByTheirPointer) {
   EXPECT_EQ(pointerOf("missing.obj", message), "/meshes/0/file");
   EXPECT_NE(message.find("cannot open mesh file"), std::string::npos) << message;
   EXPECT_EQ(pointerOf("open.obj", message), "/meshes/0/file");
+  EXPECT_NE(message.find("is not closed: 3 of its edges"), std::string::npos) << message;
+  // A cube missing its top: its four top edges border one triangle each; one is named by its midpoint.
+  EXPECT_EQ(pointerOf("holed.obj", message), "/meshes/0/file");
+  EXPECT_NE(message.find("is not closed: 4 of its edges"), std::string::npos) << message;
+  EXPECT_NE(message.find(", 1 m in the scene"), std::string::npos) << message;
+  EXPECT_EQ(pointerOf("inward.obj", message), "/meshes/0/file");
   EXPECT_NE(message.find("encloses no volume"), std::string::npos) << message;
+  EXPECT_EQ(pointerOf("cube.obj", message), "(no error)") << message;
+  // The scene's fluid box lies inside that cube: no water would be left.
+  for (const sim::WallModel walls : {sim::WallModel::Particles, sim::WallModel::Distance}) {
+    sim::Scene scene = sim::loadScene(sceneWith("cube.obj"));
+    scene.walls = walls;
+    try {
+      app::createSimulation(scene);
+      ADD_FAILURE() << "a fluid box inside a solid mesh was taken";
+    } catch (const sim::InputError& e) {
+      EXPECT_EQ(e.pointer(), "/fluid/0");
+      EXPECT_NE(std::string(e.what()).find("wholly inside the solid mesh 'cube'"), std::string::npos)
+          << e.what();
+    }
+  }
   EXPECT_EQ(pointerOf("garbage.obj", message), "/meshes/0/file");
 }
 

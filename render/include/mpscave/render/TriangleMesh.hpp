@@ -32,6 +32,10 @@ struct TopologyDefects {
   bool closedAndConsistent() const { return openEdges == 0 && inconsistentEdges == 0; }
 };
 TopologyDefects topologyDefects(const TriangleMesh& mesh);
+/// The same with the vertices at one position taken as one vertex: a file splits a corner where its faces'
+/// normals or texture coordinates differ (a box's 24 vertices), and the solid is closed all the same.
+/// `openEdgeAt`, when given and an edge is open, receives one such edge's midpoint (m).
+TopologyDefects solidTopologyDefects(const TriangleMesh& mesh, Eigen::Vector3f* openEdgeAt = nullptr);
 
 /// Binary little-endian PLY: float x y z nx ny nz per vertex, uchar/uint face lists. Written atomically.
 void writePly(const TriangleMesh& mesh, const std::string& path);
