@@ -8,6 +8,7 @@ add_executable(mpscave_sim_tests
   BlockSymmetricGaussSeidelTest.cpp
   EnvelopeCholeskyTest.cpp
   HydrostaticTest.cpp
+  RunOffTest.cpp
   DamBreak2dTest.cpp
   StudyGuardTest.cpp
   ParticleCacheTest.cpp
