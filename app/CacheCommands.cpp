@@ -9,6 +9,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "Interrupt.hpp"
 #include "Progress.hpp"
 #include "SceneGeometry.hpp"
 #include "SurfaceCommand.hpp"
@@ -193,8 +194,10 @@ int runBakeCommand(const BakeOptions& o) {
     const sim::Snapshot snap = s.snapshot();
     writer.add(snap, surface ? encodeMesh(surface->reconstruct(snap)->mesh) : std::string());
   };
+  callbacks.stop = interrupted;
+  sim::RunSummary run;
   try {
-    sim::runSimulation(*sim, until, callbacks);
+    run = sim::runSimulation(*sim, until, callbacks);
   } catch (const sim::SimulationFailure&) {
     if (!o.quiet) progress.finish();
     std::fprintf(stderr, "%s: %zu frames kept before the failure\n", o.out.c_str(), writer.frames());
@@ -202,11 +205,16 @@ int runBakeCommand(const BakeOptions& o) {
   }
   if (!o.quiet) progress.finish();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  std::fprintf(stderr, "%s: %zu frames to %.3g s%s, %.2f MB (%.1fx smaller than raw) in %.1f s\n", o.out.c_str(),
-               writer.frames(), until, o.meshes ? " with surface meshes" : "", writer.bytes() / 1e6,
-               static_cast<double>(writer.rawBytes()) / static_cast<double>(std::max<std::uint64_t>(writer.bytes(), 1)),
+  if (run.stopped)
+    std::fprintf(stderr, "interrupted by %s at t = %.3g s: the frames written are whole\n", interruptName(),
+                 run.simulatedTime);
+  std::fprintf(stderr, "%s: %zu frames to %.3g s%s, %.2f MB (%.1fx smaller than raw) in %.1f s\n",
+               o.out.c_str(), writer.frames(), run.stopped ? run.simulatedTime : until,
+               o.meshes ? " with surface meshes" : "", writer.bytes() / 1e6,
+               static_cast<double>(writer.rawBytes()) /
+                   static_cast<double>(std::max<std::uint64_t>(writer.bytes(), 1)),
                seconds);
-  return 0;
+  return run.stopped ? interruptedExitCode() : 0;
 }
 
 int runPlayCommand(const PlayOptions& o) {

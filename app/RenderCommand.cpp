@@ -12,6 +12,7 @@
 #include <thread>
 #include <tuple>
 
+#include "Interrupt.hpp"
 #include "SceneGeometry.hpp"
 #include "SurfaceCommand.hpp"
 #include "mpscave/render/Camera.hpp"
@@ -271,6 +272,7 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, vr::Display d
   if (water && !o.window && o.frames <= 0) frameLimit = static_cast<int>(water->count());
   std::size_t shownWater = static_cast<std::size_t>(-1);
   for (int frame = 0; frame < frameLimit; ++frame) {
+    if (interrupted()) break;  // as Escape
     // Windows run on the wall clock; off-screen frames on the frame clock (same command, same images).
     double t = o.window ? msSince(started) / 1000.0 : frame / o.fps;
     if (water && water->live()) {  // the newest mesh the pipeline made
@@ -377,6 +379,7 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, vr::Display d
         {"pose_to_frame_ms", meanLatency},
         {"gpu", context->description()}};
     if (water) summary["pipeline"] = nlohmann::json::parse(water->report());
+    if (interrupted()) summary["interrupted"] = interruptName();
     const std::string summaryPath = (std::filesystem::path(o.out) / "summary.json").string();
     std::ofstream(summaryPath) << summary.dump(2) << '\n';
     if (!o.quiet)
@@ -451,7 +454,7 @@ int renderThroughOpenXr(const Content& c, const RenderOptions& o, const vr::Disp
   std::size_t shownWater = static_cast<std::size_t>(-1);
   auto previous = Clock::now();
   const auto started = previous;
-  while (xr.update()) {
+  while (!interrupted() && xr.update()) {
     if (!xr.running()) {  // idle or stopping: wait for the runtime
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
       continue;

@@ -10,6 +10,7 @@
 #include <optional>
 #include <sstream>
 
+#include "Interrupt.hpp"
 #include "Progress.hpp"
 #include "SceneGeometry.hpp"
 #include "SurfaceCommand.hpp"
@@ -59,6 +60,7 @@ int runSimulateCommand(const SimulateOptions& options) {
                   r.solverResidual);
     progress.update(s.time(), static_cast<long long>(s.stepCount()), detail);
   };
+  callbacks.stop = interrupted;
   double surfaceMs = 0.0;
   std::size_t surfaceTriangles = 0;
   callbacks.onOutput = [&](const Simulation& s, const StepReport& r) {
@@ -88,7 +90,11 @@ int runSimulateCommand(const SimulateOptions& options) {
   int code = 0;
   try {
     const RunSummary r = runSimulation(*sim, end, callbacks);
-    summary["status"] = "completed";
+    summary["status"] = r.stopped ? "interrupted" : "completed";
+    if (r.stopped) {
+      summary["signal"] = interruptName();
+      code = interruptedExitCode();
+    }
     summary["steps"] = r.steps;
     summary["simulated_seconds"] = r.simulatedTime;
     summary["wall_seconds"] = r.wallSeconds;
@@ -102,7 +108,10 @@ int runSimulateCommand(const SimulateOptions& options) {
     progress.finish();
     if (!options.quiet) {
       std::ostringstream s;
-      s << "done: " << r.steps << " steps, " << std::setprecision(3) << r.simulatedTime << " s simulated in "
+      s << (r.stopped ? std::string("interrupted by ") + interruptName() +
+                            " at t = " + std::to_string(r.simulatedTime) + " s: "
+                      : std::string("done: "))
+        << r.steps << " steps, " << std::setprecision(3) << r.simulatedTime << " s simulated in "
         << r.wallSeconds << " s, mean " << r.meanIterations << " solver iterations; output in "
         << options.out;
       progress.line(s.str());

@@ -1,5 +1,7 @@
 #include "VrCommands.hpp"
 
+#include "Interrupt.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -73,7 +75,7 @@ int runTrackingCommand(const TrackingOptions& o) {
     const auto due = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(n * period);
     std::this_thread::sleep_until(due);
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (t > o.seconds) break;
+    if (t > o.seconds || interrupted()) break;
     const vr::TrackingSample s = setup.source->poll(t);
     const vr::Pose head = guard.head(s, t);
     if (!o.quiet && t - lastPrint >= 0.5) {

@@ -1,6 +1,6 @@
 // mpscave: parse the command line, run the command, turn errors into exit codes.
 //   0 success, 1 unexpected error, 2 bad input (scene file, arguments), 3 no usable graphics (EGL),
-//   4 simulation failure.
+//   4 simulation failure, 128 + signal (130, 143) a long command ended by SIGINT or SIGTERM.
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -8,6 +8,7 @@
 #include <new>
 
 #include "CacheCommands.hpp"
+#include "Interrupt.hpp"
 #include "RenderCommand.hpp"
 #include "RunCommand.hpp"
 #include "SimulateCommand.hpp"
@@ -187,24 +188,33 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  if (*sim || *ren || *rn || *bk || *pl || *track) mpscave::app::catchInterrupts();
+  // A long command ended by SIGINT or SIGTERM (app/Interrupt.hpp) has closed its outputs and printed its
+  // report; its exit code says it was interrupted.
+  auto ended = [](int code) {
+    if (code != 0 || !mpscave::app::interrupted()) return code;
+    std::fprintf(stderr, "interrupted by %s: stopped as Escape stops; the outputs written are whole\n",
+                 mpscave::app::interruptName());
+    return mpscave::app::interruptedExitCode();
+  };
   try {
     if (*sim) return mpscave::app::runSimulateCommand(simulate);
     if (*surf) return mpscave::app::runSurfaceCommand(surface);
     if (*ren) {
       if (render.window && ren->count("--frames") == 0) render.frames = 0;  // until the window is closed
-      return mpscave::app::runRenderCommand(render);
+      return ended(mpscave::app::runRenderCommand(render));
     }
     if (*rn) {
       if (rn->count("--frames") == 0) runOptions.render.frames = 0;  // the scene's end
-      return mpscave::app::runRunCommand(runOptions);
+      return ended(mpscave::app::runRunCommand(runOptions));
     }
-    if (*bk) return mpscave::app::runBakeCommand(bake);
+    if (*bk) return ended(mpscave::app::runBakeCommand(bake));
     if (*pl) {
       play.render.frames = pl->count("--frames") ? play.render.frames : 0;  // default: every frame / until the end
-      return mpscave::app::runPlayCommand(play);
+      return ended(mpscave::app::runPlayCommand(play));
     }
     if (*disp) return mpscave::app::runDisplayCommand(displayOptions);
-    if (*track) return mpscave::app::runTrackingCommand(trackingOptions);
+    if (*track) return ended(mpscave::app::runTrackingCommand(trackingOptions));
     if (*params) {
       std::fputs(mpscave::sim::sceneParameterTable().c_str(), stdout);
       return 0;

@@ -35,6 +35,10 @@ RunSummary runSimulation(Simulation& sim, double until, const RunCallbacks& call
       if (callbacks.onOutput) callbacks.onOutput(sim, last);
       ++summary.outputs;
     }
+    if (callbacks.stop && callbacks.stop() && sim.time() < end - eps) {
+      summary.stopped = true;
+      break;
+    }
   }
   summary.simulatedTime = sim.time();
   summary.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -340,3 +340,21 @@ TEST(SceneGolden, DamBreak3dOnCave4) {
   const double mean = sum / static_cast<double>(pixels);
   EXPECT_GT(std::sqrt(std::max(0.0, sum2 / static_cast<double>(pixels) - mean * mean)), 20.0);
 }
+
+// A live run (`run`, the pipeline's simulation and surface threads behind the frames) ended by SIGINT stops
+// as Escape stops it (app/Interrupt.hpp): the threads joined, the pipeline's report printed, summary.json
+// written with "interrupted", exit 130. (Before: ended at once, no report, no summary.)
+TEST(SceneGeometry, SigintEndsALiveRunWithItsReportAndSummary) {
+  const fs::path out = scratch("interrupted_run");
+  const mpscave::test::Result r = mpscave::test::runInterrupted(
+      "run " + asset("scenes/flood_room.json") + " --display " + asset("displays/cave4.json") +
+          " --offscreen --no-shadows --pixel-scale 0.05 --out " + (out / "frames").string(),
+      out / "frames" / "floor_left_00003.png", "INT", out);
+  EXPECT_EQ(r.code, 130) << r.output;
+  EXPECT_NE(r.output.find("pipeline: {"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("interrupted by SIGINT"), std::string::npos) << r.output;
+  std::stringstream summary;
+  summary << std::ifstream(out / "frames" / "summary.json").rdbuf();
+  EXPECT_NE(summary.str().find("\"interrupted\": \"SIGINT\""), std::string::npos) << summary.str();
+  EXPECT_NE(summary.str().find("\"pipeline\""), std::string::npos);
+}

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "RunBinary.hpp"
+#include "mpscave/sim/ParticleCache.hpp"
 #include "mpscave/sim/ParticleOutput.hpp"
 
 namespace fs = std::filesystem;
@@ -582,3 +583,40 @@ TEST_F(SimulateCommand, StudyResumesWithoutRedoingFinishedRuns) {
   EXPECT_NE(csv.str().find(",failed,penetration,"), std::string::npos);
 }
 #endif  // MPSCAVE_STUDY
+
+// SIGINT and SIGTERM end a long command as Escape does (app/Interrupt.hpp): `simulate` stops after a step,
+// its VTU files are whole and summary.json says "interrupted", exit 130; `bake` keeps a sound cache of
+// the frames it wrote, exit 143. (Before: the default action, no summary, exit by the signal.)
+TEST_F(SimulateCommand, SigintAndSigtermEndLongCommandsWithTheirOutputsWhole) {
+  const std::string scene = std::string(MPSCAVE_ASSETS) + "/scenes/flood_room.json";
+  const fs::path out = dir_ / "sim";
+  Result r = mpscave::test::runInterrupted("simulate " + scene + " --out " + out.string() + " --threads 1",
+                                           out / "particles_00005.vtu", "INT", dir_);
+  EXPECT_EQ(r.code, 130) << r.output;
+  EXPECT_NE(r.output.find("interrupted by SIGINT at t = "), std::string::npos) << r.output;
+  const std::string summary = readText(out / "summary.json");
+  EXPECT_NE(summary.find("\"status\": \"interrupted\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"signal\": \"SIGINT\""), std::string::npos) << summary;
+  const long outputs = jsonCount(summary, "outputs");
+  EXPECT_GE(outputs, 6);
+  EXPECT_LT(outputs, 170) << "ran to the scene's end";  // 17 s at 0.1 s
+  long vtus = 0;
+  for (const auto& e : fs::directory_iterator(out)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_EQ(name.find(".tmp"), std::string::npos) << name;
+    if (e.path().extension() != ".vtu") continue;
+    ++vtus;
+    EXPECT_GT(mpscave::sim::readVtu(e.path().string()).size(), 0u) << name;
+  }
+  EXPECT_EQ(vtus, outputs);
+
+  const fs::path cache = dir_ / "flood.mpscache";
+  r = mpscave::test::runInterrupted("bake " + scene + " --out " + cache.string() + " --threads 1", cache,
+                                    "TERM", dir_);
+  EXPECT_EQ(r.code, 143) << r.output;
+  EXPECT_NE(r.output.find("interrupted by SIGTERM"), std::string::npos) << r.output;
+  const mpscave::sim::ParticleCacheReader reader(cache.string());
+  EXPECT_EQ(reader.problem(), "");
+  EXPECT_GE(reader.frames(), 1u);
+  EXPECT_LT(reader.time(reader.frames() - 1), 16.9);
+}

@@ -6,6 +6,8 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 namespace mpscave::test {
@@ -25,6 +27,28 @@ inline Result run(const std::string& arguments, const std::string& environment =
   while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
   const int status = pclose(pipe);
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+/// Starts mpscave with `arguments` in the background, waits (up to 120 s) until `ready` exists, sends it
+/// `signal` ("INT", "TERM") and returns its exit code and output (a script and log in `scratch`, removed
+/// after).
+inline Result runInterrupted(const std::string& arguments, const std::filesystem::path& ready,
+                             const char* signal, const std::filesystem::path& scratch) {
+  const std::filesystem::path script = scratch / "interrupt.sh", log = scratch / "interrupt.log";
+  std::ofstream(script) << MPSCAVE_BINARY << " " << arguments << " > '" << log.string() << "' 2>&1 &\n"
+                        << "pid=$!\nfor i in $(seq 1200); do [ -e '" << ready.string()
+                        << "' ] && break; sleep 0.1; done\nkill -" << signal << " $pid\nwait $pid\ncode=$?\n"
+                        << "cat '" << log.string() << "'\nexit $code\n";
+  Result r;
+  FILE* pipe = popen(("bash '" + script.string() + "' 2>&1").c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buffer{};
+  while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::filesystem::remove(script);
+  std::filesystem::remove(log);
   return r;
 }
 

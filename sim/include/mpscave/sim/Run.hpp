@@ -18,6 +18,7 @@ struct RunSummary {
   std::size_t neighbourRebuilds = 0;       ///< steps whose lists were all made again after the collisions
   std::size_t relistedParticleSteps = 0;  ///< sum over steps of particles listed again after the collisions
   std::size_t isolatedParticleSteps = 0;  ///< sum over steps of particles set to P = 0 as isolated
+  bool stopped = false;                   ///< RunCallbacks::stop ended the run before `until`
 };
 
 struct RunCallbacks {
@@ -25,6 +26,9 @@ struct RunCallbacks {
   std::function<void(const StepReport&, const Simulation&)> onStep;
   /// At t = 0 and every output interval (writing files, tests sampling the state).
   std::function<void(const Simulation&, const StepReport&)> onOutput;
+  /// Asked after every step (and its output): true ends the run there, with RunSummary::stopped (an
+  /// interrupted command: every output delivered before is whole).
+  std::function<bool()> stop;
 };
 
 /// Steps `sim` until `until` seconds (the scene's end time if negative). Output times are landed on
