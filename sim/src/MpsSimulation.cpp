@@ -36,6 +36,12 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
   domainMin_ = scene.domain.min.head<Dim>();
   domainMax_ = scene.domain.max.head<Dim>();
   const double margin = reMax_ + 2 * l0_;
+  if (scene.walls == WallModel::Distance)
+    boundary_ = std::make_unique<DistanceWallModel<Dim>>(
+        [this](const Vec& x, Vec& n, double normalWithin) { return solidDistance(x, n, normalWithin); },
+        scene.wallSlip, scene.rho0, gravity_, l0_, reGrad_, reLap_);
+  else
+    boundary_ = std::make_unique<ParticleWalls<Dim>>(scene.wallPressure, scene.rho0, gravity_, l0_, reGrad_);
   // Cells of half the list radius (sortAndListNeighbours follows the radius): fewer candidates per
   // particle than cells of the full radius, and a cell order closer to lexicographic, which the
   // incomplete Cholesky factor likes (fewer iterations).
@@ -55,13 +61,8 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
                            : distanceWalls() ? std::ceil(reMax_ / l0_ + 2.0) * l0_
                                              : tank->solidLayers() * l0_;
   solidBoxes_ = SolidBoxes<Dim>(tank, thickness, scene.obstacles);
-  if (distanceWalls() && (tank || !scene.obstacles.empty() || !solids.empty()))
-    // The meshes' normal (six samples of their field) only where the map can use it: within the largest
-    // radius and a node cell's diagonal.
-    walls_ = DistanceWalls<Dim>(
-        [this, within = reMax_ + 2.0 * l0_](const Vec& x, Vec& n) { return solidDistance(x, n, within); },
-        domainMin_, domainMax_, Vec(latticeOrigin_.head<Dim>() + Vec::Constant(0.5 * l0_)), l0_, reGrad_,
-        reLap_);
+  if (tank || !scene.obstacles.empty() || !solids.empty())
+    boundary_->prepare(domainMin_, domainMax_, Vec(latticeOrigin_.head<Dim>() + Vec::Constant(0.5 * l0_)));
 }
 
 template <int Dim>

@@ -6,7 +6,8 @@
 //   NeighbourPairs.cpp  the sort into cell order, neighbour lists and pairs, relisting after collisions;
 //   Prediction.cpp      the time step, process 1 (viscosity, gravity) and the collisions;
 //   PressureStep.cpp    source and free surface, the pressure system and its solve, the correction.
-// The solids: particle walls are particles of this class's arrays; distance walls are DistanceWalls.
+// The solids act through a boundary model (Boundary.hpp): particle walls, whose particles are in this
+// class's arrays, or distance walls.
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -25,8 +26,8 @@
 #include "mpscave/sim/PressureSolver.hpp"
 #include "mpscave/sim/Simulation.hpp"
 
+#include "Boundary.hpp"
 #include "CellCorners.hpp"
-#include "DistanceWalls.hpp"
 #include "Parallel.hpp"
 #include "SolidBoxes.hpp"
 #include "SolidField.hpp"
@@ -168,13 +169,11 @@ class MpsSimulation final : public Simulation {
                        const WallTerms<Dim>* wall = nullptr) const {
     const bool corrected = scene_.gradient == GradientScheme::Corrected;
     double pMin = Ops::neighbourhoodMinimumOf(p_[i], type_, pressureOf, nb, mask);
-    if (wall) pMin = std::min(pMin, wallMinimumPressure(i, *wall));
-    // sum over the wall of (P_i + rho0 g.r - P_min) w r / |r|^2, and its share of the corrective matrix.
+    if (wall) pMin = std::min(pMin, boundary_->minimumPressure(p_[i], *wall));
+    // The wall's share of sum (P_j - P_min) w r / |r|^2 and of the corrective matrix.
     const double scale = Dim / k_.n0Gradient;
-    const Vec wallGradient = wall
-                                 ? Vec(scale * ((p_[i] - pMin) * wall->gradient +
-                                                wetShare(i, *wall) * scene_.rho0 * (wall->moment * gravity_)))
-                                 : Vec(Vec::Zero());
+    const Vec wallGradient =
+        wall ? Vec(scale * boundary_->gradientSum(p_[i], pMin, *wall)) : Vec(Vec::Zero());
     // Corrective matrix (Khayyer & Gotoh 2011): exact for linear pressure fields in any particle
     // arrangement. It removes the spurious shear force of the minimum-pressure term that makes fluid
     // slide down along walls in still water, and gives surface particles their full support.
@@ -186,43 +185,12 @@ class MpsSimulation final : public Simulation {
     }
     return std::abs(c.determinant()) > kMinCorrectionDeterminant ? Vec(c.inverse() * grad) : grad;
   }
-  /// Mirrored walls: the pressure fluid particle i gives its solid neighbour q.j, its own plus the
-  /// hydrostatic difference, and zero (the air's) where that would be negative: above the water, the
-  /// extrapolation would give the dry walls a suction that draws the water up along them.
+  /// Mirrored walls: the pressure fluid particle i gives its solid neighbour q.j (Boundary.hpp).
   double mirroredPressure(std::size_t i, const PairRef<Dim>& q) const {
-    return std::max(0.0, p_[i] + hydrostaticDifference(q.r));
+    return boundary_->mirroredPressure(p_[i], q.r);
   }
-  /// The share of a distance wall's virtual particles whose mirrored pressure P_i + rho0 g.r is not below
-  /// zero, where it would be clamped as the mirrored walls clamp it (the dry wall above the water sees the
-  /// air; its suction would draw the water up along it): those above particle i, about (1 - n.up) / 2 of
-  /// a flat wall's, are wet up to the height P_i / (rho0 g), of the gradient radius.
-  double wetShare(std::size_t i, const WallTerms<Dim>& wall) const {
-    const double g = gravity_.norm();
-    if (g == 0.0) return 1.0;
-    const double above = 0.5 * (1.0 + wall.normal.dot(gravity_) / g);
-    const double wet = std::clamp(p_[i] / (scene_.rho0 * g * reGrad_), 0.0, 1.0);
-    return 1.0 - above * (1.0 - wet);
-  }
-  /// The smallest mirrored pressure among a distance wall's virtual particles within the gradient radius,
-  /// max(0, P_i - rho0 g h) with h the height above particle i of the highest of them (a flat wall's
-  /// particles l0/2 and more behind its surface): the minimum-pressure gradient's reference takes it as it
-  /// takes a mirrored wall particle's.
-  double wallMinimumPressure(std::size_t i, const WallTerms<Dim>& wall) const {
-    const double g = gravity_.norm();
-    if (g == 0.0) return p_[i];
-    const double c = -wall.normal.dot(gravity_) / g;  // n.up
-    const double behind = wall.distance + 0.5 * l0_;
-    const double height =
-        c * reGrad_ <= -behind
-            ? reGrad_
-            : -behind * c + std::sqrt(std::max(0.0, 1.0 - c * c)) *
-                                std::sqrt(std::max(0.0, reGrad_ * reGrad_ - behind * behind));
-    return std::max(0.0, p_[i] - scene_.rho0 * g * height);
-  }
-  /// rho0 g.r: the hydrostatic pressure difference over r (m), Pa.
-  double hydrostaticDifference(const Vec& r) const { return scene_.rho0 * gravity_.dot(r); }
-  bool mirroredWalls() const { return scene_.wallPressure == WallPressure::Mirrored; }
-  bool distanceWalls() const { return scene_.walls == WallModel::Distance; }
+  bool mirroredWalls() const { return boundary_->mirrored(); }
+  bool distanceWalls() const { return !boundary_->solidParticles(); }
   /// The solids' signed distance at x (m, positive in the fluid; +infinity with none) and outward normal:
   /// the tank's and obstacles' exact one and the meshes' sampled one, the nearest.
   /// The meshes' normal (six samples of their field) only where their distance is below `normalWithin`.
@@ -324,10 +292,6 @@ class MpsSimulation final : public Simulation {
   /// (wall centres l0/2 behind the surface, water l0/2 in front) for surfaces between sites, and a layer
   /// for thin parts. Fluid is kept this far (in l0) from a mesh's surface (keepOutOfSolids).
   static constexpr double kSolidMargin = 0.25;
-  /// Distance walls: the distance from a solid, in l0, within which a fluid particle approaching it collides.
-  /// Distance walls: fluid particles approaching a solid collide with it within this distance, in l0 (a
-  /// tenth: at a quarter, the still-water tests' free surface moved 0.55 % of H instead of 0.33 %).
-  static constexpr double kWallCollision = 0.1;
   /// The solid field's sample spacing, in l0.
   static constexpr double kSolidFieldSpacing = 0.5;
   /// Size limits (checkSize): particles, with 32-bit neighbour lists of up to 128 entries a particle; cells
@@ -364,7 +328,7 @@ class MpsSimulation final : public Simulation {
   std::uint32_t nextId_ = 0;
   SolidField<Dim> solidField_;  // the meshes' distance, when the scene has meshes
   SolidBoxes<Dim> solidBoxes_;  // the tank's and the box obstacles' distance
-  DistanceWalls<Dim> walls_;    // distance walls: the solids' terms in the operators
+  std::unique_ptr<Boundary<Dim>> boundary_;  // how the solids act on the water (Boundary.hpp)
   // Distance walls: this step's terms of the fluid particles near a solid, at U* (wallNear_ says which
   // entries are this step's).
   std::vector<WallTerms<Dim>> wallTerms_;

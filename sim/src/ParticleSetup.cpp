@@ -83,7 +83,7 @@ void MpsSimulation<Dim>::generateParticles(const std::vector<SolidShape>& solids
     else if (t == ParticleType::Wall)
       it->second.first = t;
   };
-  const bool solidParticles = !distanceWalls();
+  const bool solidParticles = boundary_->solidParticles();
   if (scene_.tank && solidParticles) {
     const Tank& t = *scene_.tank;
     const double thickness = t.solidLayers() * l0_;

@@ -46,22 +46,18 @@ void MpsSimulation<Dim>::predict(double dt, bool sameParticles) {
     if (nu > 0) {
       acc += nu * Ops::template laplacian<Vec>(i, type_, x_, v_, neighbours(i), reLap_, k_.n0Laplacian,
                                                k_.lambda, kPressureTypes);
-      // A distance wall's virtual particles at U[n]: at rest (no-slip), or the particle's velocity with its
-      // normal part reversed (free-slip).
-      if (!walls_.empty()) {
+      // A distance wall's virtual particles at U[n] (Boundary.hpp: no-slip or free-slip).
+      if (boundary_->hasTerms()) {
         WallTerms<Dim> fresh;
         const WallTerms<Dim>* wall = nullptr;
         if (sameParticles && wallNear_.size() == n) {
           if (wallNear_[i]) wall = &wallTerms_[i];
-        } else if ((fresh = walls_.at(x_[i])).near) {
+        } else if ((fresh = boundary_->termsAt(x_[i])).near) {
           wall = &fresh;
         }
-        if (wall) {
-          const Vec difference = scene_.wallSlip == WallSlip::NoSlip
-                                     ? Vec(-v_[i])
-                                     : Vec(-2.0 * v_[i].dot(wall->normal) * wall->normal);
-          acc += nu * (2.0 * Dim / (k_.lambda * k_.n0Laplacian)) * wall->laplacianWeight * difference;
-        }
+        if (wall)
+          acc += nu * (2.0 * Dim / (k_.lambda * k_.n0Laplacian)) * wall->laplacianWeight *
+                 boundary_->velocityDifference(v_[i], *wall);
       }
     }
     vStar_[i] = v_[i] + dt * acc;
@@ -80,7 +76,7 @@ void MpsSimulation<Dim>::collide(double dt) {
   const double dc2 = std::pow(scene_.collisionDistance * l0_, 2);
   const double e = scene_.restitution;
   const std::size_t n = x_.size();
-  const bool walls = !walls_.empty();
+  const bool walls = boundary_->hasTerms();
   dv_.assign(n, Vec::Zero());
   passDv_.resize(n);
   changed_.assign(n, 1);  // the first pass looks at every pair
@@ -96,18 +92,8 @@ void MpsSimulation<Dim>::collide(double dt) {
         if (!changed_[i] && !changed_[j]) continue;  // as the previous pass left it: no collision
         dv += collisionOf(i, j, xStar_[j] - xStar_[i], dt, dc2, reach2, e);
       }
-      // Distance walls, in the first pass: a fluid particle closer to a solid than kWallCollision l0 and
-      // approaching it loses its approaching velocity with the same restitution, as against a wall particle.
-      // A surface particle (P = 0) feels no pressure from the wall and would drift into it, and into a
-      // corner, where it enters the system with the walls' number density (the 2D dam break at l0 =
-      // 0.003: a particle 0.1 l0 from both walls of the far corner took 179 kPa and the run blew up).
-      if (pass == 0 && walls) {
-        Vec normal;
-        if (solidDistance(xStar_[i], normal, kWallCollision * l0_) < kWallCollision * l0_) {
-          const double into = (vStar_[i] + dv).dot(normal);
-          if (into < 0.0) dv -= (1.0 + e) * into * normal;
-        }
-      }
+      // Distance walls, in the first pass: the collision with the solids' surface (Boundary.hpp).
+      if (pass == 0 && walls) dv += boundary_->collision(xStar_[i], Vec(vStar_[i] + dv), e);
       passDv_[i] = dv;
     });
     parallelFor(n, [&](std::size_t i) {

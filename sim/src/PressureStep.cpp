@@ -24,7 +24,7 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
   preparePairs();
   role_.resize(n);
   candidate_.assign(n, kNotCandidate);
-  const bool walls = !walls_.empty();
+  const bool walls = boundary_->hasTerms();
   if (walls) {
     wallTerms_.resize(n);
     wallNear_.assign(n, 0);
@@ -52,7 +52,7 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
     // A distance wall's share, at U* as the pairs (its virtual particles have zero velocity).
     const WallTerms<Dim>* wall = nullptr;
     if (walls && type_[i] == ParticleType::Fluid) {
-      wallTerms_[i] = walls_.at(xStar_[i]);
+      wallTerms_[i] = boundary_->termsAt(xStar_[i]);
       wallNear_[i] = wallTerms_[i].near;
       if (wallNear_[i]) wall = &wallTerms_[i];
     }
@@ -226,7 +226,7 @@ void MpsSimulation<Dim>::assemble(double dt) {
   int* inner = a_.innerIndexPtr();
   double* value = a_.valuePtr();
   const bool mirrored = mirroredWalls();
-  const bool walls = !walls_.empty();
+  const bool walls = boundary_->hasTerms();
   b_.resize(static_cast<Eigen::Index>(rows));
   touchesDirichlet_.resize(rows);
   solution_.resize(static_cast<Eigen::Index>(rows));
@@ -244,7 +244,7 @@ void MpsSimulation<Dim>::assemble(double dt) {
       if (mirrored && type_[j] != ParticleType::Fluid) {
         // P_j - P_i = rho0 g.r_ij where that leaves P_j >= 0 (at the previous step's P_i); above the
         // water, where it would not, the wall sees the air: P_j = 0, a Dirichlet neighbour.
-        const double hydrostatic = hydrostaticDifference(xStar_[j] - xStar_[i]);
+        const double hydrostatic = boundary_->hydrostaticDifference(xStar_[j] - xStar_[i]);
         if (p_[i] + hydrostatic >= 0.0) {
           known += c * w * hydrostatic;
         } else {
@@ -263,17 +263,8 @@ void MpsSimulation<Dim>::assemble(double dt) {
       inner[q] = row_[j];
       value[q++] = -c * w;
     }
-    // A distance wall: its wet virtual particles' P_j - P_i = rho0 g.r_ij, known (mirrored walls' Neumann);
-    // its dry ones (above the water, at the previous step's P_i) see the air: P_j = 0, Dirichlet.
-    if (walls && wallNear_[i]) {
-      const WallTerms<Dim>& wall = wallTerms_[i];
-      const double wet = wetShare(i, wall);
-      known += wet * c * hydrostaticDifference(wall.laplacianR);
-      if (wet < 1.0) {
-        diagonal += (1.0 - wet) * c * wall.laplacianWeight;
-        dirichlet = true;
-      }
-    }
+    // A distance wall: its wet virtual particles' Neumann pressure known, its dry ones Dirichlet.
+    if (walls && wallNear_[i]) boundary_->addToRow(p_[i], wallTerms_[i], c, known, diagonal, dirichlet);
     if (diagonalAt < 0) diagonalAt = q++;
     inner[diagonalAt] = static_cast<int>(r);
     value[diagonalAt] = diagonal;
@@ -312,7 +303,7 @@ void MpsSimulation<Dim>::correct(double dt) {
   // V[n+1] = V* - (dt/rho0) grad P with the minimum-pressure gradient; U[n+1] = U* + dt (V[n+1] - V*).
   PhaseTimer timer(times_, PhaseTimes::Correction);
   const double scale = dt / scene_.rho0;
-  const bool walls = !walls_.empty();
+  const bool walls = boundary_->hasTerms();
   dv_.assign(x_.size(), Vec::Zero());
   parallelFor(x_.size(), [&](std::size_t i) {
     if (type_[i] != ParticleType::Fluid || driven_[i]) {

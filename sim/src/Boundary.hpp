@@ -1,0 +1,213 @@
+#pragma once
+// How the solids act on the water (docs/method-as-implemented.md, Walls): one interface, and the two
+// boundary models behind it, each in a class of its own (as SPlisHSPlasH keeps its boundary models):
+//   ParticleWalls   the solids are wall and dummy particles in the simulation's own arrays, neighbours of
+//                   the fluid like any other particle; the wall particles' pressure is solved (a row each)
+//                   or mirrored from the fluid particle that sees them (P_i + rho0 g.r, no row).
+//   DistanceWallModel  the solids are their signed distance; a fluid particle's operators get the solids'
+//                   share as functions of where it is (DistanceWalls.hpp), with no solid particle.
+// The simulation asks its model at every place where the solids enter a step: which particles the scene
+// starts with, the solids' terms at a fluid particle (number density, centroid, divergence, corrective
+// matrix), their share of its pressure row, of its pressure gradient and of its viscous term, and the
+// collision with their surface. Both models take the same Neumann condition at the wall: a solid's virtual
+// or wall particle j has the pressure P_i + rho0 g.r_ij of the fluid particle i that sees it, and the air's
+// (zero) where that would be negative, above the water.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <memory>
+
+#include "DistanceWalls.hpp"
+#include "mpscave/sim/Scene.hpp"
+
+namespace mpscave::sim::detail {
+
+template <int Dim>
+class Boundary {
+ public:
+  using Vec = Eigen::Matrix<double, Dim, 1>;
+  using Mat = Eigen::Matrix<double, Dim, Dim>;
+
+  Boundary(double rho0, const Vec& gravity, double l0, double reGradient)
+      : rho0_(rho0), gravity_(gravity), l0_(l0), reGrad_(reGradient) {}
+  virtual ~Boundary() = default;
+  Boundary(const Boundary&) = delete;
+  Boundary& operator=(const Boundary&) = delete;
+
+  /// The solids are particles of the simulation's arrays (wall and dummy), generated with the fluid.
+  virtual bool solidParticles() const = 0;
+  /// Wall particles take no row: their pressure is mirrored from each fluid particle that sees them.
+  virtual bool mirrored() const = 0;
+  /// Once the particles are generated, for a scene with solids: the lattice they stand on, through
+  /// `lattice`, and the domain [lo, hi] (distance walls build their map there).
+  virtual void prepare(const Vec& lo, const Vec& hi, const Vec& lattice) = 0;
+  /// The model adds terms of its own to fluid particles' operators (termsAt and the shares below).
+  virtual bool hasTerms() const = 0;
+  /// The solids' terms at a fluid particle at x (near = false beyond every radius, and always for
+  /// particle walls, whose particles are neighbours instead).
+  virtual WallTerms<Dim> termsAt(const Vec& x) const = 0;
+  /// The terms' share of fluid particle i's pressure row (Laplacian coefficient c, i's previous pressure
+  /// pI): the right-hand side's known part, the diagonal, and whether it touches a Dirichlet value.
+  virtual void addToRow(double pI, const WallTerms<Dim>& wall, double c, double& known, double& diagonal,
+                        bool& dirichlet) const = 0;
+  /// The smallest pressure the terms' virtual particles have (the minimum-pressure gradient's reference).
+  virtual double minimumPressure(double pI, const WallTerms<Dim>& wall) const = 0;
+  /// The terms' share of sum (P_j - P_min) w r / |r|^2 (before the factor Dim / n0).
+  virtual Vec gradientSum(double pI, double pMin, const WallTerms<Dim>& wall) const = 0;
+  /// v_j - v_i of the terms' virtual particles for a fluid particle moving at v: the viscous Laplacian's
+  /// share is nu (2 Dim / (lambda n0)) laplacianWeight times it.
+  virtual Vec velocityDifference(const Vec& v, const WallTerms<Dim>& wall) const = 0;
+  /// The velocity change of a fluid particle at x moving at v (after the collisions with particles, dv)
+  /// from a collision with the solids' surface, restitution e; zero where it does not touch them.
+  virtual Vec collision(const Vec& x, const Vec& v, double e) const = 0;
+
+  /// rho0 g.r: the hydrostatic pressure difference over r (m), Pa.
+  double hydrostaticDifference(const Vec& r) const { return rho0_ * gravity_.dot(r); }
+  /// A wall particle r from fluid particle i at pressure pI, as i sees it: the Neumann condition's
+  /// P_i + rho0 g.r, and zero (the air's) where that would be negative: above the water, the extrapolation
+  /// would give the dry walls a suction that draws the water up along them.
+  double mirroredPressure(double pI, const Vec& r) const {
+    return std::max(0.0, pI + hydrostaticDifference(r));
+  }
+
+ protected:
+  double rho0_;
+  Vec gravity_;
+  double l0_, reGrad_;
+};
+
+/// Wall and dummy particles: everything they give the fluid comes through the pairs.
+template <int Dim>
+class ParticleWalls final : public Boundary<Dim> {
+ public:
+  using typename Boundary<Dim>::Vec;
+  ParticleWalls(WallPressure pressure, double rho0, const Vec& gravity, double l0, double reGradient)
+      : Boundary<Dim>(rho0, gravity, l0, reGradient), mirrored_(pressure == WallPressure::Mirrored) {}
+  bool solidParticles() const override { return true; }
+  bool mirrored() const override { return mirrored_; }
+  void prepare(const Vec&, const Vec&, const Vec&) override {}
+  bool hasTerms() const override { return false; }
+  WallTerms<Dim> termsAt(const Vec&) const override { return {}; }
+  void addToRow(double, const WallTerms<Dim>&, double, double&, double&, bool&) const override {}
+  double minimumPressure(double pI, const WallTerms<Dim>&) const override { return pI; }
+  Vec gradientSum(double, double, const WallTerms<Dim>&) const override { return Vec::Zero(); }
+  Vec velocityDifference(const Vec&, const WallTerms<Dim>&) const override { return Vec::Zero(); }
+  Vec collision(const Vec&, const Vec&, double) const override { return Vec::Zero(); }
+
+ private:
+  bool mirrored_;
+};
+
+/// Solids as signed distance fields (DistanceWalls.hpp): the terms of the virtual particles a particle wall
+/// would have, with the mirrored walls' Neumann pressure, no-slip or free-slip viscosity, and a collision
+/// with the surface.
+template <int Dim>
+class DistanceWallModel final : public Boundary<Dim> {
+ public:
+  using typename Boundary<Dim>::Vec;
+  using Distance = typename DistanceWalls<Dim>::Distance;
+
+  /// `distance`: the solids' signed distance and outward normal at x, the normal only where the distance
+  /// is below the third argument. The map is built by prepare(), once the particles' lattice is known.
+  DistanceWallModel(std::function<double(const Vec&, Vec&, double)> distance, WallSlip slip, double rho0,
+                    const Vec& gravity, double l0, double reGradient, double reLaplacian)
+      : Boundary<Dim>(rho0, gravity, l0, reGradient),
+        distance_(std::move(distance)),
+        slip_(slip),
+        reLap_(reLaplacian) {}
+
+  /// The solids' map over [lo, hi], its nodes on the lattice through `lattice`. The meshes' normal (six
+  /// samples of their field) only where the map can use it: within the largest radius and a node cell's
+  /// diagonal.
+  void prepare(const Vec& lo, const Vec& hi, const Vec& lattice) override {
+    const double within = std::max(this->reGrad_, reLap_) + 2.0 * this->l0_;
+    walls_ = DistanceWalls<Dim>([this, within](const Vec& x, Vec& n) { return distance_(x, n, within); }, lo,
+                                hi, lattice, this->l0_, this->reGrad_, reLap_);
+  }
+
+  bool solidParticles() const override { return false; }
+  bool mirrored() const override { return false; }
+  bool hasTerms() const override { return !walls_.empty(); }
+  WallTerms<Dim> termsAt(const Vec& x) const override { return walls_.at(x); }
+
+  /// The wet virtual particles' P_j - P_i = rho0 g.r_ij, known (mirrored walls' Neumann); the dry ones
+  /// (above the water, at the previous step's P_i) see the air: P_j = 0, Dirichlet.
+  void addToRow(double pI, const WallTerms<Dim>& wall, double c, double& known, double& diagonal,
+                bool& dirichlet) const override {
+    const double wet = wetShare(pI, wall);
+    known += wet * c * this->hydrostaticDifference(wall.laplacianR);
+    if (wet < 1.0) {
+      diagonal += (1.0 - wet) * c * wall.laplacianWeight;
+      dirichlet = true;
+    }
+  }
+
+  /// The smallest mirrored pressure among the virtual particles within the gradient radius,
+  /// max(0, P_i - rho0 g h) with h the height above particle i of the highest of them (a flat wall's
+  /// particles l0/2 and more behind its surface): the reference takes it as it takes a mirrored wall
+  /// particle's.
+  double minimumPressure(double pI, const WallTerms<Dim>& wall) const override {
+    const double g = this->gravity_.norm();
+    if (g == 0.0) return pI;
+    const double c = -wall.normal.dot(this->gravity_) / g;  // n.up
+    const double behind = wall.distance + 0.5 * this->l0_;
+    const double reG = this->reGrad_;
+    const double height = c * reG <= -behind
+                              ? reG
+                              : -behind * c + std::sqrt(std::max(0.0, 1.0 - c * c)) *
+                                                  std::sqrt(std::max(0.0, reG * reG - behind * behind));
+    return std::max(0.0, pI - this->rho0_ * g * height);
+  }
+
+  /// sum over the wall of (P_i + rho0 g.r - P_min) w r / |r|^2, the hydrostatic part for the wet share.
+  Vec gradientSum(double pI, double pMin, const WallTerms<Dim>& wall) const override {
+    return (pI - pMin) * wall.gradient + wetShare(pI, wall) * this->rho0_ * (wall.moment * this->gravity_);
+  }
+
+  /// The virtual particles at rest (no-slip), or moving at the particle's velocity with its normal part
+  /// reversed (free-slip).
+  Vec velocityDifference(const Vec& v, const WallTerms<Dim>& wall) const override {
+    return slip_ == WallSlip::NoSlip ? Vec(-v) : Vec(-2.0 * v.dot(wall.normal) * wall.normal);
+  }
+
+  /// A fluid particle closer to a solid than kCollision l0 and approaching it loses its approaching
+  /// velocity with restitution e, as against a wall particle. A surface particle (P = 0) feels no pressure
+  /// from the wall and would drift into it, and into a corner, where it enters the system with the walls'
+  /// number density (the 2D dam break at l0 = 0.003: a particle 0.1 l0 from both walls of the far corner
+  /// took 179 kPa and the run blew up).
+  Vec collision(const Vec& x, const Vec& v, double e) const override {
+    Vec normal;
+    const double reach = kCollision * this->l0_;
+    if (!(distance_(x, normal, reach) < reach)) return Vec::Zero();
+    const double into = v.dot(normal);
+    return into < 0.0 ? Vec(-(1.0 + e) * into * normal) : Vec(Vec::Zero());
+  }
+
+  const DistanceWalls<Dim>& map() const { return walls_; }
+
+  /// The collision's distance from the solids, in l0 (a tenth: at a quarter, the still-water tests' free
+  /// surface moved 0.55 % of H instead of 0.33 %).
+  static constexpr double kCollision = 0.1;
+
+ private:
+  /// The share of the virtual particles whose mirrored pressure P_i + rho0 g.r is not below zero, where it
+  /// would be clamped as the mirrored walls clamp it (the dry wall above the water sees the air; its
+  /// suction would draw the water up along it): those above particle i, about (1 - n.up) / 2 of a flat
+  /// wall's, are wet up to the height P_i / (rho0 g), of the gradient radius.
+  double wetShare(double pI, const WallTerms<Dim>& wall) const {
+    const double g = this->gravity_.norm();
+    if (g == 0.0) return 1.0;
+    const double above = 0.5 * (1.0 + wall.normal.dot(this->gravity_) / g);
+    const double wet = std::clamp(pI / (this->rho0_ * g * this->reGrad_), 0.0, 1.0);
+    return 1.0 - above * (1.0 - wet);
+  }
+
+  std::function<double(const Vec&, Vec&, double)> distance_;
+  WallSlip slip_;
+  double reLap_;
+  DistanceWalls<Dim> walls_;
+};
+
+}  // namespace mpscave::sim::detail
