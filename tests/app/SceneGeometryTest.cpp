@@ -358,3 +358,45 @@ TEST(SceneGeometry, SigintEndsALiveRunWithItsReportAndSummary) {
   EXPECT_NE(summary.str().find("\"interrupted\": \"SIGINT\""), std::string::npos) << summary.str();
   EXPECT_NE(summary.str().find("\"pipeline\""), std::string::npos);
 }
+
+// flood_room's door frame from inside the room, close to the doorway (the issue's "walking towards the
+// door"): the jamb's inner face is one flat colour (its luminance varies by less than 3 levels over its
+// middle), and the view matches tests/app/golden/flood_room_door.png. The walls' faces used to lie flush
+// with the frame's (same depth: the jamb and the head's underside striped light and dark, a spread of 22
+// levels); the walls now end inside the frame.
+TEST(SceneGolden, FloodRoomDoorFrameHasNoStripes) {
+  const fs::path out = scratch("golden_door");
+  const test::Result r =
+      test::run("run " + asset("scenes/flood_room.json") + " --display " + asset("displays/desktop.json") +
+                " --offscreen --frames 1 --stereo mono --viewer 0.6,2.1,0 --look-at -0.3,1.5,1.2"
+                " --pixel-scale 0.5 --out " +
+                out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const render::Image image = render::readPng((out / "front_centre_00000.png").string());
+  // The jamb's inner face: x from 43 % to 53 % of the width, y from 42 % to 90 % of the height.
+  double sum = 0.0, sum2 = 0.0;
+  int count = 0;
+  for (int y = image.height * 42 / 100; y < image.height * 90 / 100; ++y)
+    for (int x = image.width * 43 / 100; x < image.width * 53 / 100; ++x) {
+      const std::uint8_t* p = &image.rgba[4 * (static_cast<std::size_t>(y) * image.width + x)];
+      const double l = 0.3 * p[0] + 0.6 * p[1] + 0.1 * p[2];
+      sum += l;
+      sum2 += l * l;
+      ++count;
+    }
+  const double mean = sum / count, spread = std::sqrt(std::max(0.0, sum2 / count - mean * mean));
+  std::printf("the jamb's inner face: mean luminance %.1f, spread %.2f over %d pixels\n", mean, spread,
+              count);
+  EXPECT_LT(spread, 3.0);
+  const std::string golden = std::string(MPSCAVE_APP_GOLDEN_DIR) + "/flood_room_door.png";
+  if (const char* update = std::getenv("MPSCAVE_UPDATE_GOLDENS"); update && std::string(update) == "1") {
+    render::writePng(image, golden);
+    std::printf("rewrote %s\n", golden.c_str());
+    return;
+  }
+  ASSERT_TRUE(fs::exists(golden)) << golden << " is missing; scripts/update-goldens makes it";
+  const render::ImageComparison c = render::compareImages(image, render::readPng(golden), 8);
+  ASSERT_TRUE(c.sameSize) << "size differs from the golden";
+  EXPECT_LE(c.differingFraction, 0.01)
+      << c.differing << " pixels differ by more than 8, largest " << c.maxDifference;
+}
