@@ -208,12 +208,15 @@ int runBakeCommand(const BakeOptions& o) {
   if (run.stopped)
     std::fprintf(stderr, "interrupted by %s at t = %.3g s: the frames written are whole\n", interruptName(),
                  run.simulatedTime);
-  std::fprintf(stderr, "%s: %zu frames to %.3g s%s, %.2f MB (%.1fx smaller than raw) in %.1f s\n",
-               o.out.c_str(), writer.frames(), run.stopped ? run.simulatedTime : until,
-               o.meshes ? " with surface meshes" : "", writer.bytes() / 1e6,
-               static_cast<double>(writer.rawBytes()) /
-                   static_cast<double>(std::max<std::uint64_t>(writer.bytes(), 1)),
-               seconds);
+  std::fprintf(
+      stderr,
+      "%s: %zu frames to %.3g s%s, %.2f MB (%.1fx smaller than raw) in %.1f s, %zu fluid particles at the "
+      "end\n",
+      o.out.c_str(), writer.frames(), run.stopped ? run.simulatedTime : until,
+      o.meshes ? " with surface meshes" : "", writer.bytes() / 1e6,
+      static_cast<double>(writer.rawBytes()) /
+          static_cast<double>(std::max<std::uint64_t>(writer.bytes(), 1)),
+      seconds, sim->particleCount(sim::ParticleType::Fluid));
   return run.stopped ? interruptedExitCode() : 0;
 }
 

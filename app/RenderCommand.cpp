@@ -389,7 +389,8 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, vr::Display d
     std::fprintf(stderr, "%zu frames, %.0f ms per view, %.1f frames/s, pose to frame %.0f ms, %zu views skipped\n",
                  frames.size(), perView, fps, meanLatency, skippedCount);
   }
-  if (water && !o.quiet) std::fprintf(stderr, "pipeline: %s\n", water->report().c_str());
+  if (water && !o.quiet && water->report() != "{}")
+    std::fprintf(stderr, "pipeline: %s\n", water->report().c_str());
   return 0;
 }
 

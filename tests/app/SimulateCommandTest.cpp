@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -619,4 +620,31 @@ TEST_F(SimulateCommand, SigintAndSigtermEndLongCommandsWithTheirOutputsWhole) {
   EXPECT_EQ(reader.problem(), "");
   EXPECT_GE(reader.frames(), 1u);
   EXPECT_LT(reader.time(reader.frames() - 1), 16.9);
+}
+
+// The demo's flood (scripts/demo bakes flood_room to its end and plays every frame): by the last frame,
+// 17 s, the room's water stands at knee height, at least 0.4 m deep on average over its 5 x 4 m floor
+// (measured: 0.48 m, 9,518 particles of l0^3 = 1 litre in the room). The demo used to stop at 4 s: 3,061
+// particles, a stream 0.15 m deep on average.
+TEST_F(SimulateCommand, TheDemosFloodEndsKneeDeepInTheRoom) {
+  const fs::path cache = dir_ / "flood.mpscache";
+  const Result r = run("bake " + std::string(MPSCAVE_ASSETS) + "/scenes/flood_room.json --out " +
+                       cache.string() + " --threads 2 --quiet");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const mpscave::sim::ParticleCacheReader reader(cache.string());
+  ASSERT_EQ(reader.problem(), "");
+  ASSERT_GE(reader.frames(), 2u);
+  const std::size_t last = reader.frames() - 1;
+  EXPECT_NEAR(reader.time(last), 17.0, 1e-6);
+  const mpscave::sim::Snapshot s = reader.read(last).snapshot;
+  std::size_t inRoom = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Eigen::Vector3f& x = s.positions[i];
+    if (s.types[i] == mpscave::sim::ParticleType::Fluid && x.x() > 0 && x.x() < 5 && x.y() > 0 && x.y() < 4)
+      ++inRoom;
+  }
+  const double depth = static_cast<double>(inRoom) * std::pow(s.l0, 3) / 20.0;
+  std::printf("flood_room at %.1f s: %zu fluid particles in the room, %.2f m deep on average\n",
+              reader.time(last), inRoom, depth);
+  EXPECT_GE(depth, 0.4);
 }
