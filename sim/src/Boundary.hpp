@@ -18,6 +18,7 @@
 #include <cmath>
 #include <functional>
 #include <memory>
+#include <vector>
 
 #include "DistanceWalls.hpp"
 #include "mpscave/sim/Scene.hpp"
@@ -56,9 +57,20 @@ class Boundary {
   virtual double minimumPressure(double pI, const WallTerms<Dim>& wall) const = 0;
   /// The terms' share of sum (P_j - P_min) w r / |r|^2 (before the factor Dim / n0).
   virtual Vec gradientSum(double pI, double pMin, const WallTerms<Dim>& wall) const = 0;
-  /// v_j - v_i of the terms' virtual particles for a fluid particle moving at v: the viscous Laplacian's
-  /// share is nu (2 Dim / (lambda n0)) laplacianWeight times it.
+  /// v_j - v_i of the terms' virtual particles for a fluid particle moving at v, were the solids at rest:
+  /// the viscous Laplacian's share is nu (2 Dim / (lambda n0)) (laplacianWeight times it plus
+  /// movingViscousSum).
   virtual Vec velocityDifference(const Vec& v, const WallTerms<Dim>& wall) const = 0;
+  /// The moving solids' part of that sum: sum w v_j of their virtual particles (no-slip), or its normal
+  /// part twice (free-slip), m/s.
+  virtual Vec movingViscousSum(const WallTerms<Dim>& wall) const = 0;
+  /// Moves the kinematic bodies to time t (s): their centres and velocities for what follows.
+  virtual void setTime(double t) = 0;
+  /// The fastest solid's speed at the time set, m/s (the time step's Courant condition).
+  virtual double fastestSolid() const = 0;
+  /// A fluid particle found inside a moving solid or closer to it than `margin` (m) is put back on the
+  /// margin, and loses its velocity into it relative to it (restitution e).
+  virtual void keepOutOfMovingSolids(Vec& x, Vec& v, double margin, double e) const = 0;
   /// The velocity change of a fluid particle at x moving at v (after the collisions with particles, dv)
   /// from a collision with the solids' surface, restitution e; zero where it does not touch them.
   virtual Vec collision(const Vec& x, const Vec& v, double e) const = 0;
@@ -94,6 +106,10 @@ class ParticleWalls final : public Boundary<Dim> {
   double minimumPressure(double pI, const WallTerms<Dim>&) const override { return pI; }
   Vec gradientSum(double, double, const WallTerms<Dim>&) const override { return Vec::Zero(); }
   Vec velocityDifference(const Vec&, const WallTerms<Dim>&) const override { return Vec::Zero(); }
+  Vec movingViscousSum(const WallTerms<Dim>&) const override { return Vec::Zero(); }
+  void setTime(double) override {}
+  double fastestSolid() const override { return 0.0; }
+  void keepOutOfMovingSolids(Vec&, Vec&, double, double) const override {}
   Vec collision(const Vec&, const Vec&, double) const override { return Vec::Zero(); }
 
  private:
@@ -102,35 +118,73 @@ class ParticleWalls final : public Boundary<Dim> {
 
 /// Solids as signed distance fields (DistanceWalls.hpp): the terms of the virtual particles a particle wall
 /// would have, with the mirrored walls' Neumann pressure, no-slip or free-slip viscosity, and a collision
-/// with the surface.
+/// with the surface. Kinematic bodies (Scene::bodies) each have a map of their own, in their frame, moved
+/// with them: a fluid particle's terms are the static solids' and every body's within reach, summed (where
+/// a body touches a static solid, both count: the overlap's share is counted twice), with the bodies'
+/// velocities in the viscous and divergence terms and the collision.
 template <int Dim>
 class DistanceWallModel final : public Boundary<Dim> {
  public:
   using typename Boundary<Dim>::Vec;
   using Distance = typename DistanceWalls<Dim>::Distance;
 
-  /// `distance`: the solids' signed distance and outward normal at x, the normal only where the distance
-  /// is below the third argument. The map is built by prepare(), once the particles' lattice is known.
-  DistanceWallModel(std::function<double(const Vec&, Vec&, double)> distance, WallSlip slip, double rho0,
-                    const Vec& gravity, double l0, double reGradient, double reLaplacian)
+  /// `distance`: the static solids' signed distance and outward normal at x, the normal only where the
+  /// distance is below the third argument; `staticSolids`: the scene has any (tank, obstacles, meshes).
+  /// The maps are built by prepare(), once the particles' lattice is known.
+  DistanceWallModel(std::function<double(const Vec&, Vec&, double)> distance, bool staticSolids,
+                    const std::vector<Body>& bodies, WallSlip slip, double rho0, const Vec& gravity,
+                    double l0, double reGradient, double reLaplacian)
       : Boundary<Dim>(rho0, gravity, l0, reGradient),
         distance_(std::move(distance)),
+        staticSolids_(staticSolids),
         slip_(slip),
-        reLap_(reLaplacian) {}
+        reLap_(reLaplacian) {
+    for (const Body& b : bodies) bodies_.push_back({b, {}, Vec::Zero(), Vec::Zero()});
+  }
 
-  /// The solids' map over [lo, hi], its nodes on the lattice through `lattice`. The meshes' normal (six
-  /// samples of their field) only where the map can use it: within the largest radius and a node cell's
-  /// diagonal.
+  /// The static solids' map over [lo, hi], its nodes on the lattice through `lattice`. The meshes' normal
+  /// (six samples of their field) only where the map can use it: within the largest radius and a node
+  /// cell's diagonal. Each body's map about its centre, its nodes l0/2 off a box's faces.
   void prepare(const Vec& lo, const Vec& hi, const Vec& lattice) override {
     const double within = std::max(this->reGrad_, reLap_) + 2.0 * this->l0_;
-    walls_ = DistanceWalls<Dim>([this, within](const Vec& x, Vec& n) { return distance_(x, n, within); }, lo,
-                                hi, lattice, this->l0_, this->reGrad_, reLap_);
+    if (staticSolids_)
+      walls_ = DistanceWalls<Dim>([this, within](const Vec& x, Vec& n) { return distance_(x, n, within); },
+                                  lo, hi, lattice, this->l0_, this->reGrad_, reLap_);
+    for (MovingBody& m : bodies_) {
+      const Vec half = m.body.halfExtent(Dim).template head<Dim>();
+      const Body* body = &m.body;
+      m.map = DistanceWalls<Dim>([this, body](const Vec& x, Vec& n) { return bodyDistance(*body, x, n); },
+                                 -half, half, Vec(half + Vec::Constant(0.5 * this->l0_)), this->l0_,
+                                 this->reGrad_, reLap_);
+    }
   }
 
   bool solidParticles() const override { return false; }
   bool mirrored() const override { return false; }
-  bool hasTerms() const override { return !walls_.empty(); }
-  WallTerms<Dim> termsAt(const Vec& x) const override { return walls_.at(x); }
+  bool hasTerms() const override { return !walls_.empty() || !bodies_.empty(); }
+  WallTerms<Dim> termsAt(const Vec& x) const override {
+    WallTerms<Dim> t = walls_.empty() ? WallTerms<Dim>{} : walls_.at(x);
+    for (const MovingBody& m : bodies_) {
+      const WallTerms<Dim> b = m.map.at(Vec(x - m.centre));
+      if (!b.near) continue;
+      if (!t.near || b.distance < t.distance) {
+        t.normal = b.normal;
+        t.distance = b.distance;
+      }
+      t.near = true;
+      t.moving = true;
+      t.numberDensity += b.numberDensity;
+      t.count += b.count;
+      t.sumR += b.sumR;
+      t.gradient += b.gradient;
+      t.moment += b.moment;
+      t.laplacianWeight += b.laplacianWeight;
+      t.laplacianR += b.laplacianR;
+      t.laplacianVelocity += b.laplacianWeight * m.velocity;
+      t.gradientVelocity += m.velocity.dot(b.gradient);
+    }
+    return t;
+  }
 
   /// The wet virtual particles' P_j - P_i = rho0 g.r_ij, known (mirrored walls' Neumann); the dry ones
   /// (above the water, at the previous step's P_i) see the air: P_j = 0, Dirichlet.
@@ -171,27 +225,90 @@ class DistanceWallModel final : public Boundary<Dim> {
   Vec velocityDifference(const Vec& v, const WallTerms<Dim>& wall) const override {
     return slip_ == WallSlip::NoSlip ? Vec(-v) : Vec(-2.0 * v.dot(wall.normal) * wall.normal);
   }
+  Vec movingViscousSum(const WallTerms<Dim>& wall) const override {
+    if (slip_ == WallSlip::NoSlip) return wall.laplacianVelocity;
+    return 2.0 * wall.laplacianVelocity.dot(wall.normal) * wall.normal;
+  }
 
-  /// A fluid particle closer to a solid than kCollision l0 and approaching it loses its approaching
-  /// velocity with restitution e, as against a wall particle. A surface particle (P = 0) feels no pressure
-  /// from the wall and would drift into it, and into a corner, where it enters the system with the walls'
-  /// number density (the 2D dam break at l0 = 0.003: a particle 0.1 l0 from both walls of the far corner
-  /// took 179 kPa and the run blew up).
+  void setTime(double t) override {
+    for (MovingBody& m : bodies_) {
+      m.centre = m.body.centreAt(t).template head<Dim>();
+      m.velocity = m.body.velocityAt(t).template head<Dim>();
+    }
+  }
+  double fastestSolid() const override {
+    double v = 0.0;
+    for (const MovingBody& m : bodies_) v = std::max(v, m.velocity.norm());
+    return v;
+  }
+
+  /// A fluid particle closer to a solid than kCollision l0 and approaching it (relative to it, for a body)
+  /// loses its approaching velocity with restitution e, as against a wall particle. A surface particle
+  /// (P = 0) feels no pressure from the wall and would drift into it, and into a corner, where it enters
+  /// the system with the walls' number density (the 2D dam break at l0 = 0.003: a particle 0.1 l0 from
+  /// both walls of the far corner took 179 kPa and the run blew up).
   Vec collision(const Vec& x, const Vec& v, double e) const override {
     Vec normal;
     const double reach = kCollision * this->l0_;
-    if (!(distance_(x, normal, reach) < reach)) return Vec::Zero();
-    const double into = v.dot(normal);
-    return into < 0.0 ? Vec(-(1.0 + e) * into * normal) : Vec(Vec::Zero());
+    Vec dv = Vec::Zero();
+    if (distance_(x, normal, reach) < reach) {
+      const double into = v.dot(normal);
+      if (into < 0.0) dv = -(1.0 + e) * into * normal;
+    }
+    for (const MovingBody& m : bodies_) {
+      if (!(bodyDistance(m.body, Vec(x - m.centre), normal) < reach)) continue;
+      const double into = (v + dv - m.velocity).dot(normal);
+      if (into < 0.0) dv -= (1.0 + e) * into * normal;
+    }
+    return dv;
   }
 
-  const DistanceWalls<Dim>& map() const { return walls_; }
+  void keepOutOfMovingSolids(Vec& x, Vec& v, double margin, double e) const override {
+    for (const MovingBody& m : bodies_) {
+      Vec normal;
+      const double past = margin - bodyDistance(m.body, Vec(x - m.centre), normal);
+      if (!(past > 0.0) || normal.isZero()) continue;
+      x += past * normal;
+      const double into = (v - m.velocity).dot(normal);
+      if (into < 0.0) v -= (1.0 + e) * into * normal;
+    }
+  }
+
+  /// The bodies, their centres and velocities at the time set.
+  struct MovingBody {
+    Body body;
+    DistanceWalls<Dim> map;
+    Vec centre, velocity;
+  };
+  const std::vector<MovingBody>& bodies() const { return bodies_; }
+  /// Body k's own terms at x (none beyond its reach).
+  WallTerms<Dim> bodyTermsAt(std::size_t k, const Vec& x) const {
+    return bodies_[k].map.at(Vec(x - bodies_[k].centre));
+  }
 
   /// The collision's distance from the solids, in l0 (a tenth: at a quarter, the still-water tests' free
   /// surface moved 0.55 % of H instead of 0.33 %).
   static constexpr double kCollision = 0.1;
 
  private:
+  /// A body's signed distance at `local` (from its centre) and its outward normal (central differences).
+  double bodyDistance(const Body& b, const Vec& local, Vec& normal) const {
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    p.head<Dim>() = local;
+    const double d = b.distance(p, Dim);
+    const double h = 1e-4 * this->l0_;
+    for (int a = 0; a < Dim; ++a) {
+      Eigen::Vector3d q = p;
+      q[a] += h;
+      const double plus = b.distance(q, Dim);
+      q[a] -= 2.0 * h;
+      normal[a] = plus - b.distance(q, Dim);
+    }
+    const double length = normal.norm();
+    normal = length > 0.0 ? Vec(normal / length) : Vec(Vec::Zero());
+    return d;
+  }
+
   /// The share of the virtual particles whose mirrored pressure P_i + rho0 g.r is not below zero, where it
   /// would be clamped as the mirrored walls clamp it (the dry wall above the water sees the air; its
   /// suction would draw the water up along it): those above particle i, about (1 - n.up) / 2 of a flat
@@ -205,9 +322,11 @@ class DistanceWallModel final : public Boundary<Dim> {
   }
 
   std::function<double(const Vec&, Vec&, double)> distance_;
+  bool staticSolids_;
   WallSlip slip_;
   double reLap_;
   DistanceWalls<Dim> walls_;
+  std::vector<MovingBody> bodies_;
 };
 
 }  // namespace mpscave::sim::detail

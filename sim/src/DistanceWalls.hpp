@@ -52,6 +52,10 @@ struct WallTerms {
   Vec normal = Vec::Zero();      ///< the solid's outward unit normal (into the fluid)
   double distance = 0.0;         ///< m
   bool near = false;             ///< within a radius of a solid
+  // Moving solids (kinematic bodies): their terms' velocity-weighted sums (zero for static solids).
+  bool moving = false;                  ///< a moving solid is within a radius
+  Vec laplacianVelocity = Vec::Zero();  ///< sum w v_j, Laplacian radius, m/s
+  double gradientVelocity = 0.0;        ///< sum w v_j.r / |r|^2, 1/s
 };
 
 template <int Dim>
@@ -84,6 +88,10 @@ class DistanceWalls {
   }
 
   bool empty() const { return values_.empty(); }
+
+  /// A flat wall's sum w r / |r|^2 at distance d, its component along the wall's normal (negative: the
+  /// virtual particles lie behind the surface), 1/m.
+  double flatGradientAt(double d) const { return flatAt(d)[kFGradN]; }
 
   /// The solids' terms at x (near = false and zeros beyond every radius).
   WallTerms<Dim> at(const Vec& x) const {

@@ -36,10 +36,13 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
   domainMin_ = scene.domain.min.head<Dim>();
   domainMax_ = scene.domain.max.head<Dim>();
   const double margin = reMax_ + 2 * l0_;
+  if (!scene.bodies.empty() && scene.walls != WallModel::Distance)
+    throw InputError(scene.file, "/bodies", "moving bodies need distance walls (\"walls\": \"distance\")");
   if (scene.walls == WallModel::Distance)
     boundary_ = std::make_unique<DistanceWallModel<Dim>>(
         [this](const Vec& x, Vec& n, double normalWithin) { return solidDistance(x, n, normalWithin); },
-        scene.wallSlip, scene.rho0, gravity_, l0_, reGrad_, reLap_);
+        scene.tank || !scene.obstacles.empty() || !solids.empty(), scene.bodies, scene.wallSlip, scene.rho0,
+        gravity_, l0_, reGrad_, reLap_);
   else
     boundary_ = std::make_unique<ParticleWalls<Dim>>(scene.wallPressure, scene.rho0, gravity_, l0_, reGrad_);
   // Cells of half the list radius (sortAndListNeighbours follows the radius): fewer candidates per
@@ -61,8 +64,9 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
                            : distanceWalls() ? std::ceil(reMax_ / l0_ + 2.0) * l0_
                                              : tank->solidLayers() * l0_;
   solidBoxes_ = SolidBoxes<Dim>(tank, thickness, scene.obstacles);
-  if (tank || !scene.obstacles.empty() || !solids.empty())
-    boundary_->prepare(domainMin_, domainMax_, Vec(latticeOrigin_.head<Dim>() + Vec::Constant(0.5 * l0_)));
+  boundary_->prepare(domainMin_, domainMax_, Vec(latticeOrigin_.head<Dim>() + Vec::Constant(0.5 * l0_)));
+  boundary_->setTime(0.0);
+  bodyForce_.assign(scene.bodies.size(), Vec::Zero());
 }
 
 template <int Dim>
@@ -124,6 +128,7 @@ template <int Dim>
 StepReport MpsSimulation<Dim>::step(double limit) {
   StepReport report;
   applyOpenBoundaries(report);
+  boundary_->setTime(time_);
   double dt = chooseTimeStep();
   if (limit < std::numeric_limits<double>::infinity())
     dt = limit / std::max(1.0, std::ceil(limit / dt - 1e-6));
@@ -133,6 +138,7 @@ StepReport MpsSimulation<Dim>::step(double limit) {
     const bool skinShort = scene_.nu > 0 && listForViscosity(report.emitted > 0 || report.removed > 0);
     predict(dt, report.emitted == 0 && report.removed == 0);
     checkMoved("prediction");
+    boundary_->setTime(time_ + dt);  // the bodies where U* is: the collisions and process 2 see them there
     sortAndListNeighbours();
     collide(dt);
     checkMoved("collisions");
@@ -307,6 +313,14 @@ Diagnostics MpsSimulation<Dim>::diagnostics() const {
     d.kineticEnergy += 0.5 * mass * v2;
     d.maxSpeed = std::max(d.maxSpeed, std::sqrt(v2));
     d.frontX = std::max(d.frontX, x_[i][0]);
+  }
+  for (std::size_t k = 0; k < scene_.bodies.size(); ++k) {
+    BodyState b;
+    b.name = scene_.bodies[k].name;
+    b.centre = scene_.bodies[k].centreAt(time_);
+    b.velocity = scene_.bodies[k].velocityAt(time_);
+    b.force.head<Dim>() = bodyForce_[k];
+    d.bodies.push_back(b);
   }
   return d;
 }

@@ -160,6 +160,8 @@ class MpsSimulation final : public Simulation {
   void excludeClustersWithoutDirichlet(StepReport& report);
   void solve(StepReport& report);
   void correct(double dt);
+  /// bodyForce_ from this step's correction (kinematic bodies).
+  void accumulateBodyForces();
   /// The minimum-pressure gradient at fluid particle i, neighbour j's pressure as i sees it given by
   /// pressureOf(pair).
   /// `wall`: a distance wall's terms at i (or null), whose virtual particles have i's pressure plus the
@@ -292,6 +294,9 @@ class MpsSimulation final : public Simulation {
   /// (wall centres l0/2 behind the surface, water l0/2 in front) for surfaces between sites, and a layer
   /// for thin parts. Fluid is kept this far (in l0) from a mesh's surface (keepOutOfSolids).
   static constexpr double kSolidMargin = 0.25;
+  /// Fluid is kept this far (in l0) from a moving body's surface (keepOutOfMovingSolids): the collisions
+  /// act within DistanceWallModel::kCollision of it.
+  static constexpr double kWallGuard = 0.05;
   /// The solid field's sample spacing, in l0.
   static constexpr double kSolidFieldSpacing = 0.5;
   /// Size limits (checkSize): particles, with 32-bit neighbour lists of up to 128 entries a particle; cells
@@ -333,6 +338,10 @@ class MpsSimulation final : public Simulation {
   // entries are this step's).
   std::vector<WallTerms<Dim>> wallTerms_;
   std::vector<std::uint8_t> wallNear_;
+  // Kinematic bodies (distance walls): the force the water put on each body (N; N/m in 2D) at the last
+  // step.
+  std::vector<Vec> bodyForce_;
+  double bodyForceScale_ = 0.0;  // l0^Dim (Dim / n0) / kappa (accumulateBodyForces)
   Eigen::Vector3d latticeOrigin_ = Eigen::Vector3d::Zero();
 
   // Work arrays of one step.

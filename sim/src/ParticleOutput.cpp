@@ -289,6 +289,17 @@ void OutputSeries::write(const Snapshot& snapshot, const Diagnostics& d, const S
       << ',' << d.frontX << ',' << d.maxSpeed << '\n';
   csv_ += row.str();
   writeFileAtomically(dir_ + "/diagnostics.csv", csv_);
+  if (!d.bodies.empty()) {
+    if (bodiesCsv_.empty()) bodiesCsv_ = "time,body,x,y,z,vx,vy,vz,fx,fy,fz\n";
+    std::ostringstream rows;
+    rows << std::setprecision(9);
+    for (const BodyState& b : d.bodies)
+      rows << d.time << ',' << b.name << ',' << b.centre.x() << ',' << b.centre.y() << ',' << b.centre.z()
+           << ',' << b.velocity.x() << ',' << b.velocity.y() << ',' << b.velocity.z() << ',' << b.force.x()
+           << ',' << b.force.y() << ',' << b.force.z() << '\n';
+    bodiesCsv_ += rows.str();
+    writeFileAtomically(dir_ + "/bodies.csv", bodiesCsv_);
+  }
 
   std::ostringstream pvd;
   pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\">\n  <Collection>\n";

@@ -44,9 +44,15 @@ void MpsSimulation<Dim>::generateParticles(const std::vector<SolidShape>& solids
   };
 
   // Inside a solid mesh or within l0/4 of it: a solid site (see below), never water.
+  // Kinematic bodies likewise, where they start.
+  auto inBody = [&](const Body& b, const Eigen::Vector3d& p) {
+    return b.distance(p - b.centreAt(0.0), Dim) < kSolidMargin * l0_;
+  };
   auto inSolid = [&](const Eigen::Vector3d& p) {
     for (const auto& s : solids)
       if (inside(s.bounds, p) && s.distance(p) < kSolidMargin * l0_) return true;
+    for (const auto& b : scene_.bodies)
+      if (inBody(b, p)) return true;
     return false;
   };
   std::vector<Vec> fx, fv;
@@ -66,11 +72,13 @@ void MpsSimulation<Dim>::generateParticles(const std::vector<SolidShape>& solids
       for (const auto& s : solids)
         if (solidName.empty() && inside(s.bounds, p) && s.distance(p) < kSolidMargin * l0_)
           solidName = s.name;
+      for (const auto& b : scene_.bodies)
+        if (solidName.empty() && inBody(b, p)) solidName = b.name;
     });
     // Water that fills round a solid loses the sites inside it; a box wholly inside one would be no water.
     if (sites > 0 && solidSites == sites)
       throw InputError(scene_.file, "/fluid/" + std::to_string(k),
-                       "the fluid box lies wholly inside the solid mesh '" + solidName +
+                       "the fluid box lies wholly inside the solid '" + solidName +
                            "': none of its particles is in the water's space");
   }
 

@@ -15,7 +15,9 @@ double MpsSimulation<Dim>::chooseTimeStep() const {
   const double vmax = std::sqrt(parallelMax(
       x_.size(), [&](std::size_t i) { return type_[i] == ParticleType::Fluid ? v_[i].squaredNorm() : 0.0; }));
   double dt = scene_.maxDt;
-  if (vmax > 0) dt = std::min(dt, scene_.courant * l0_ / vmax);
+  // A moving body meets the water at the sum of their speeds.
+  const double meeting = vmax + boundary_->fastestSolid();
+  if (meeting > 0) dt = std::min(dt, scene_.courant * l0_ / meeting);
   if (scene_.nu > 0) dt = std::min(dt, scene_.viscousNumber * l0_ * l0_ / scene_.nu);
   // A particle at rest must not fall more than a Courant fraction of l0 in one step under gravity.
   const double g = gravity_.norm();
@@ -55,9 +57,12 @@ void MpsSimulation<Dim>::predict(double dt, bool sameParticles) {
         } else if ((fresh = boundary_->termsAt(x_[i])).near) {
           wall = &fresh;
         }
-        if (wall)
+        if (wall) {
           acc += nu * (2.0 * Dim / (k_.lambda * k_.n0Laplacian)) * wall->laplacianWeight *
                  boundary_->velocityDifference(v_[i], *wall);
+          if (wall->moving)
+            acc += nu * (2.0 * Dim / (k_.lambda * k_.n0Laplacian)) * boundary_->movingViscousSum(*wall);
+        }
       }
     }
     vStar_[i] = v_[i] + dt * acc;

@@ -92,6 +92,7 @@ void MpsSimulation<Dim>::computeSourceAndSurface(double dt) {
     } else if (needDivergence) {
       divergence = Ops::divergence(i, type_, vStar_, nb, n0, kPressureTypes);
       if (wall) divergence -= (Dim / n0) * vStar_[i].dot(wall->gradient);
+      if (wall && wall->moving) divergence += (Dim / n0) * wall->gradientVelocity;  // the bodies' velocity
     }
     rhoStar_[i] = rhoStar;
     switch (scene_.source) {
@@ -304,6 +305,7 @@ void MpsSimulation<Dim>::correct(double dt) {
   PhaseTimer timer(times_, PhaseTimes::Correction);
   const double scale = dt / scene_.rho0;
   const bool walls = boundary_->hasTerms();
+  const bool bodies = !scene_.bodies.empty();
   dv_.assign(x_.size(), Vec::Zero());
   parallelFor(x_.size(), [&](std::size_t i) {
     if (type_[i] != ParticleType::Fluid || driven_[i]) {
@@ -320,6 +322,7 @@ void MpsSimulation<Dim>::correct(double dt) {
       dv_[i] = -scale * pressureGradient(i, nb, kPressureTypes, Ops::phiAt(p_),
                                          walls && wallNear_[i] ? &wallTerms_[i] : nullptr);
   });
+  if (bodies) accumulateBodyForces();
   if (scene_.densityEstimate == DensityEstimate::Deformation) {
     // Carry the density through the correction: Rho[n+1] = Rho* / det(I + dt grad V'), V' = V[n+1] - V*.
     parallelFor(x_.size(), [&](std::size_t i) {
@@ -338,11 +341,46 @@ void MpsSimulation<Dim>::correct(double dt) {
     v_[i] = vStar_[i] + dv_[i];
     x_[i] = xStar_[i] + dt * dv_[i];
     if (!solidBoxes_.clear(x_[i]) || !solidField_.empty()) keepOutOfSolids(i);
+    if (bodies) boundary_->keepOutOfMovingSolids(x_[i], v_[i], kWallGuard * l0_, scene_.restitution);
   });
+}
+
+template <int Dim>
+void MpsSimulation<Dim>::accumulateBodyForces() {
+  // The water's pressure on body k, -integral of P n over its surface, from the fluid particles its terms
+  // reach: each particle's pressure carried hydrostatically to the surface, P_i - rho0 (g.n) d, over the
+  // area its share of the body's gradient sum stands for. A column of particles at rest on a flat wall,
+  // l0/2, 3 l0/2, ... from it, with volumes l0^Dim, sums (Dim / n0) |sum w r / |r|^2| l0 to kappa per unit
+  // area (the flat wall's table): F = (1 / kappa) sum_i l0^Dim (Dim / n0) P~_i sum_b w r / |r|^2 (that sum
+  // points into the body). Plus the viscous drag of the body's virtual particles. Serial: few particles
+  // touch a body.
+  const auto* model = static_cast<const DistanceWallModel<Dim>*>(boundary_.get());
+  const double volume = std::pow(l0_, Dim), mass = scene_.rho0 * volume;
+  const double viscous = scene_.nu * 2.0 * Dim / (k_.lambda * k_.n0Laplacian);
+  const double dimOverN0 = Dim / k_.n0Gradient;
+  if (bodyForceScale_ == 0.0 && !model->bodies().empty()) {
+    double kappa = 0.0;
+    for (double d = 0.5 * l0_; d < reMax_; d += l0_)
+      kappa -= dimOverN0 * model->bodies().front().map.flatGradientAt(d) * l0_;
+    bodyForceScale_ = volume * dimOverN0 / kappa;
+  }
+  std::fill(bodyForce_.begin(), bodyForce_.end(), Vec::Zero());
+  for (std::size_t i = 0; i < x_.size(); ++i) {
+    if (type_[i] != ParticleType::Fluid || driven_[i] || !wallNear_[i] || !wallTerms_[i].moving) continue;
+    for (std::size_t k = 0; k < bodyForce_.size(); ++k) {
+      const WallTerms<Dim> b = model->bodyTermsAt(k, xStar_[i]);
+      if (!b.near) continue;
+      const double atSurface = p_[i] - scene_.rho0 * gravity_.dot(b.normal) * b.distance;
+      bodyForce_[k] += bodyForceScale_ * atSurface * b.gradient;
+      bodyForce_[k] -= mass * viscous * b.laplacianWeight * (model->bodies()[k].velocity - vStar_[i]);
+    }
+  }
 }
 
 // The members defined here, for both dimensions.
 template void MpsSimulation<2>::computeSourceAndSurface(double dt);
+template void MpsSimulation<2>::accumulateBodyForces();
+template void MpsSimulation<3>::accumulateBodyForces();
 template void MpsSimulation<3>::computeSourceAndSurface(double dt);
 template void MpsSimulation<2>::joinCandidatesToSeeds();
 template void MpsSimulation<3>::joinCandidatesToSeeds();

@@ -97,6 +97,8 @@ const std::vector<Section>& schema() {
            {"fluid", Kind::Array, "", "[]",
             "Array of fluid boxes (see /fluid/*); a scene needs fluid boxes, an inflow, or both."},
            {"obstacles", Kind::Array, "", "[]", "Array of solid boxes (see /obstacles/*)."},
+           {"bodies", Kind::Array, "", "[]",
+            "Array of moving solids with a prescribed motion (see /bodies/*); distance walls only."},
            {"inflow", Kind::Array, "", "[]", "Array of inflow boundaries (see /inflow/*)."},
            {"outflow", Kind::Array, "", "[]", "Array of outflow boxes (see /outflow/*)."},
            {"meshes", Kind::Array, "", "[]", "Array of solid meshes, 3D (see /meshes/*)."},
@@ -298,6 +300,39 @@ const std::vector<Section>& schema() {
        {
            {"min", Kind::Vector, "m", nullptr, "Lower corner."},
            {"max", Kind::Vector, "m", nullptr, "Upper corner."},
+       }},
+      {"/bodies/*",
+       "A kinematic solid: a box, sphere or capsule about its centre, moved along a prescribed path (its "
+       "centre's keyframes, or a start and a constant velocity). The water feels it through the distance "
+       "walls' terms at its velocity (it pushes the water; no-slip drags it), and the force the water puts "
+       "on it is reported. Needs \"walls\": \"distance\"; no part of it may be thinner than their reach.",
+       {
+           {"name", Kind::Text, "", "\"\"", "Name (default: body N)."},
+           {"shape",
+            Kind::Word,
+            "",
+            nullptr,
+            "box, sphere or capsule.",
+            -kInf,
+            kInf,
+            false,
+            {"box", "sphere", "capsule"}},
+           {"size", Kind::Vector, "m", "null", "Box: its full edge lengths."},
+           {"radius", Kind::Number, "m", "null", "Sphere and capsule: the radius.", 0, kInf, true},
+           {"length", Kind::Number, "m", "null",
+            "Capsule: the distance between its end caps' centres, along the up axis (y in 2D, z in 3D).", 0,
+            kInf},
+           {"position", Kind::Vector, "m", "null", "The centre at t = 0 (with velocity; or give a path)."},
+           {"velocity", Kind::Vector, "m/s", "null", "Constant velocity from position (default 0)."},
+           {"path", Kind::Array, "", "null",
+            "The centre's keyframes (see /bodies/*/path/*), linear between, held before the first and after "
+            "the last; instead of position and velocity."},
+       }},
+      {"/bodies/*/path/*",
+       "A keyframe of a body's centre.",
+       {
+           {"t", Kind::Number, "s", nullptr, "Time; strictly increasing along the path.", 0, kInf},
+           {"position", Kind::Vector, "m", nullptr, "The centre at that time."},
        }},
       {"/inflow/*",
        "Water entering through a face: the upstream face of the zone (the one the velocity points away "
@@ -738,6 +773,61 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
         throw InputError(file, ptr, "the inflow face is narrower than one particle spacing l0");
     s.inflows.push_back(in);
   });
+  forEach("bodies", "/bodies/*", [&](const SectionReader& r, const std::string& ptr) {
+    Body b;
+    b.name = r.text("name");
+    if (b.name.empty()) b.name = "body " + std::to_string(s.bodies.size());
+    const std::string shape = r.word("shape");
+    b.shape = shape == "box" ? BodyShape::Box : shape == "sphere" ? BodyShape::Sphere : BodyShape::Capsule;
+    if (b.shape == BodyShape::Box) {
+      const auto size = r.vector("size");
+      if (!size) throw InputError(file, ptr + "/size", "a box body needs its size");
+      if (size->head(dim).minCoeff() <= 0)
+        throw InputError(file, ptr + "/size", "expected positive edge lengths");
+      b.size = *size;
+    } else {
+      const auto radius = r.optionalNumber("radius");
+      if (!radius) throw InputError(file, ptr + "/radius", "a " + shape + " body needs its radius");
+      b.radius = *radius;
+      if (b.shape == BodyShape::Capsule) b.length = r.optionalNumber("length").value_or(0.0);
+    }
+    if (r.has("path")) {
+      if (r.has("position") || r.has("velocity"))
+        throw InputError(file, ptr + "/path", "give a path, or a position (and velocity), not both");
+      const json& path = r.raw("path");
+      if (!path.is_array() || path.empty())
+        throw InputError(file, ptr + "/path", "expected an array of keyframes, got " + typeName(path));
+      for (std::size_t k = 0; k < path.size(); ++k) {
+        const std::string at = ptr + "/path/" + std::to_string(k);
+        const SectionReader key(path[k], at, section("/bodies/*/path/*"), file, dim);
+        BodyKeyframe f;
+        f.time = key.number("t");
+        f.position = key.requiredVector("position");
+        if (!b.path.empty() && !(f.time > b.path.back().time))
+          throw InputError(file, at + "/t", "keyframe times must increase strictly");
+        b.path.push_back(f);
+      }
+    } else {
+      const auto position = r.vector("position");
+      if (!position) throw InputError(file, ptr + "/position", "a body needs its position (or a path)");
+      b.path.push_back({0.0, *position});
+      if (auto v = r.vector("velocity")) b.velocity = *v;
+    }
+    // As for boxes: water on two sides of a part thinner than the distance walls' reach would see itself.
+    const double reach = (std::max(s.reGradient, s.reLaplacian) - 1.0) * s.l0;
+    const double thinnest = 2.0 * b.halfExtent(dim).head(dim).minCoeff();
+    if (thinnest < reach) {
+      std::ostringstream m;
+      m << "the body is " << thinnest << " m thick, thinner than the distance walls' reach (" << reach
+        << " m: the largest radius less l0): the water on its two sides would see each other through it";
+      throw InputError(file, ptr, m.str());
+    }
+    s.bodies.push_back(b);
+  });
+  if (!s.bodies.empty() && s.walls != WallModel::Distance)
+    throw InputError(
+        file, "/bodies",
+        "moving bodies need distance walls (\"walls\": \"distance\"): particle walls cannot move");
   forEach("outflow", "/outflow/*",
           [&](const SectionReader& r, const std::string&) { s.outflows.push_back(readBox(r, file, dim)); });
   {
@@ -845,6 +935,65 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
     if (!contains(s.domain, s.inflows[i].zone, dim, eps))
       throw InputError(file, "/inflow/" + std::to_string(i), "inflow zone lies outside /domain");
   return s;
+}
+
+Eigen::Vector3d Body::centreAt(double t) const {
+  if (path.size() == 1) return path.front().position + t * velocity;
+  if (t <= path.front().time) return path.front().position;
+  if (t >= path.back().time) return path.back().position;
+  const auto next = std::upper_bound(path.begin(), path.end(), t,
+                                     [](double time, const BodyKeyframe& k) { return time < k.time; });
+  const BodyKeyframe& a = *(next - 1);
+  const BodyKeyframe& b = *next;
+  const double f = (t - a.time) / (b.time - a.time);
+  return (1.0 - f) * a.position + f * b.position;
+}
+
+Eigen::Vector3d Body::velocityAt(double t) const {
+  if (path.size() == 1) return velocity;
+  if (t < path.front().time || t >= path.back().time) return Eigen::Vector3d::Zero();
+  const auto next = std::upper_bound(path.begin(), path.end(), t,
+                                     [](double time, const BodyKeyframe& k) { return time < k.time; });
+  const BodyKeyframe& a = *(next - 1);
+  const BodyKeyframe& b = *next;
+  return (b.position - a.position) / (b.time - a.time);
+}
+
+double Body::distance(const Eigen::Vector3d& local, int dim) const {
+  switch (shape) {
+    case BodyShape::Box: {
+      // Outside: the distance to the box; inside: minus the distance to the nearest face.
+      double outside = 0.0, inside = -std::numeric_limits<double>::infinity();
+      for (int a = 0; a < dim; ++a) {
+        const double d = std::abs(local[a]) - 0.5 * size[a];
+        outside += d > 0 ? d * d : 0.0;
+        inside = std::max(inside, d);
+      }
+      return outside > 0 ? std::sqrt(outside) : inside;
+    }
+    case BodyShape::Sphere:
+    case BodyShape::Capsule: {
+      // The distance to the capsule's segment along the up axis (a point for a sphere), less the radius.
+      const int up = dim - 1;
+      const double half = shape == BodyShape::Capsule ? 0.5 * length : 0.0;
+      double r2 = 0.0;
+      for (int a = 0; a < dim; ++a) {
+        const double c = a == up ? local[a] - std::clamp(local[a], -half, half) : local[a];
+        r2 += c * c;
+      }
+      return std::sqrt(r2) - radius;
+    }
+  }
+  return 0.0;
+}
+
+Eigen::Vector3d Body::halfExtent(int dim) const {
+  Eigen::Vector3d h = Eigen::Vector3d::Zero();
+  for (int a = 0; a < dim; ++a)
+    h[a] = shape == BodyShape::Box
+               ? 0.5 * size[a]
+               : radius + (shape == BodyShape::Capsule && a == dim - 1 ? 0.5 * length : 0.0);
+  return h;
 }
 
 Scene loadScene(const std::string& path) {

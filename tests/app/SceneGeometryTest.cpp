@@ -263,8 +263,7 @@ TEST(SceneGeometry, BadMeshesAreNamedByTheirPointer) {
       ADD_FAILURE() << "a fluid box inside a solid mesh was taken";
     } catch (const sim::InputError& e) {
       EXPECT_EQ(e.pointer(), "/fluid/0");
-      EXPECT_NE(std::string(e.what()).find("wholly inside the solid mesh 'cube'"), std::string::npos)
-          << e.what();
+      EXPECT_NE(std::string(e.what()).find("wholly inside the solid 'cube'"), std::string::npos) << e.what();
     }
   }
   EXPECT_EQ(pointerOf("garbage.obj", message), "/meshes/0/file");

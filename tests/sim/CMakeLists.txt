@@ -9,6 +9,7 @@ add_executable(mpscave_sim_tests
   EnvelopeCholeskyTest.cpp
   HydrostaticTest.cpp
   RunOffTest.cpp
+  MovingBodyTest.cpp
   DamBreak2dTest.cpp
   StudyGuardTest.cpp
   ParticleCacheTest.cpp

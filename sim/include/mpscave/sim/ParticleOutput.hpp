@@ -24,7 +24,8 @@ std::string toVtu(const Snapshot& snapshot);
 /// the file and what is missing or damaged; files of other writers are refused with that reason.
 Snapshot readVtu(const std::string& path);
 
-/// Output folder of one run: particles_NNNNN.vtu files, particles.pvd and diagnostics.csv.
+/// Output folder of one run: particles_NNNNN.vtu files, particles.pvd and diagnostics.csv; with kinematic
+/// bodies, bodies.csv (time, body, centre, velocity, the water's force on it).
 class OutputSeries {
  public:
   explicit OutputSeries(std::string directory);
@@ -40,6 +41,7 @@ class OutputSeries {
   std::vector<double> times_;
   std::vector<std::string> files_;
   std::string csv_;
+  std::string bodiesCsv_;
 };
 
 }  // namespace mpscave::sim

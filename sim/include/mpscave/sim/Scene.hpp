@@ -107,6 +107,32 @@ struct WaterSurface {
 };
 
 /// The viewer's start (tracker origin and facing) for CAVE and HMD views; read by app/ and vr/.
+/// A kinematic solid (distance walls only): a shape about its centre, moved along a prescribed path. The
+/// water feels it through the distance walls' terms at its velocity (a moving wall pushes the water, no-slip
+/// drags it), and the force it takes from the water is reported.
+enum class BodyShape { Box, Sphere, Capsule };
+struct BodyKeyframe {
+  double time = 0.0;                                   ///< s
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< of the centre, m
+};
+struct Body {
+  std::string name;
+  BodyShape shape = BodyShape::Box;
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  ///< box: full edge lengths, m
+  double radius = 0.0;                             ///< sphere and capsule, m
+  double length = 0.0;  ///< capsule: between its end caps' centres, along the up axis (y in 2D, z in 3D), m
+  /// The centre's keyframes (times strictly increasing), linear between them and held before the first
+  /// and after the last; one keyframe with `velocity` is a constant motion.
+  std::vector<BodyKeyframe> path;
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  ///< m/s, with a one-keyframe path
+  Eigen::Vector3d centreAt(double t) const;
+  Eigen::Vector3d velocityAt(double t) const;
+  /// Signed distance (m, negative inside) at `local`, a point relative to the centre, in `dim` dimensions.
+  double distance(const Eigen::Vector3d& local, int dim) const;
+  /// Half the extent of the shape about its centre, per axis, m.
+  Eigen::Vector3d halfExtent(int dim) const;
+};
+
 struct Viewer {
   std::optional<Eigen::Vector3d> position;  ///< m
   std::optional<Eigen::Vector3d> lookAt;    ///< m
@@ -163,6 +189,7 @@ struct Scene {
   std::vector<Inflow> inflows;
   std::vector<Box> outflows;  ///< fluid particles entering one are removed
   std::vector<SolidMesh> meshes;
+  std::vector<Body> bodies;  ///< kinematic solids (distance walls)
   Box domain;  ///< particles leaving it stop the run (default: around the tank and obstacles)
 
   WaterSurface waterSurface;

@@ -42,6 +42,16 @@ struct SolidShape {
 };
 
 /// Whole-state figures for the diagnostics file.
+/// A kinematic body's state (Scene::bodies).
+struct BodyState {
+  std::string name;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();    ///< m
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  ///< m/s
+  /// The force the water put on it over the last step (pressure and viscosity through the distance walls'
+  /// terms), N (N per metre of depth in 2D).
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();
+};
+
 struct Diagnostics {
   double time = 0.0;
   std::size_t fluidParticles = 0;
@@ -50,6 +60,7 @@ struct Diagnostics {
   double kineticEnergy = 0.0;  ///< J (J/m in 2D), with particle mass rho0 l0^d
   double frontX = 0.0;         ///< largest x of a fluid particle centre, m (the surge front)
   double maxSpeed = 0.0;       ///< m/s
+  std::vector<BodyState> bodies;
 };
 
 /// Accumulated wall time per phase, seconds.

@@ -1,0 +1,175 @@
+// Kinematic bodies (issue 36): a solid moved along a prescribed path through the water, felt through the
+// distance walls' terms at its velocity (sim/src/Boundary.hpp, DistanceWallModel), with the force the water
+// puts on it reported.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "mpscave/sim/Errors.hpp"
+#include "mpscave/sim/Run.hpp"
+#include "mpscave/sim/Scene.hpp"
+#include "mpscave/sim/Simulation.hpp"
+
+using namespace mpscave::sim;
+
+namespace {
+
+/// Mean of the body's force over [from, to] s, over every step.
+struct ForceRecord {
+  std::vector<double> t;
+  std::vector<Eigen::Vector3d> f;
+  std::size_t inside = 0;  ///< fluid particles found inside the body, over the steps
+  Eigen::Vector3d mean(double from, double to) const {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (std::size_t k = 0; k < t.size(); ++k)
+      if (t[k] >= from && t[k] <= to) {
+        sum += f[k];
+        ++n;
+      }
+    return n ? Eigen::Vector3d(sum / n) : sum;
+  }
+};
+
+ForceRecord runBody(const Scene& scene, double until) {
+  auto sim = Simulation::create(scene);
+  EXPECT_EQ(sim->particleCount(ParticleType::Wall) + sim->particleCount(ParticleType::Dummy), 0u);
+  ForceRecord r;
+  RunCallbacks callbacks;
+  callbacks.onStep = [&](const StepReport&, const Simulation& s) {
+    const Diagnostics d = s.diagnostics();
+    r.t.push_back(d.time);
+    r.f.push_back(d.bodies.at(0).force);
+    const Body& body = s.scene().bodies.at(0);
+    const Snapshot snap = s.fluidSnapshot();
+    for (std::size_t i = 0; i < snap.size(); ++i)
+      if (body.distance(snap.positions[i].cast<double>() - d.bodies[0].centre, scene.dimension) < 0.0)
+        ++r.inside;
+  };
+  runSimulation(*sim, until, callbacks);
+  return r;
+}
+
+}  // namespace
+
+// A square box 0.2 m across, held 0.5 m under the surface of still water 1.2 m deep: the water's force on
+// it, averaged from 0.3 to 2 s, is its buoyancy rho0 g V within 5 % (measured +3 % over 3.5 s; the
+// pressure's noise makes 0.2 s averages swing by a third), and has no horizontal part. A plate 0.04 m
+// thick gets +20 %: at its corners, particles beside the plate count a share of its ends' pressure. No
+// fluid particle is inside the box at any step.
+TEST(MovingBody, ABoxHeldInStillWaterFeelsItsBuoyancy) {
+  const Scene scene = parseScene(R"({
+    "format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02, "walls": "distance",
+    "time": {"end": 2.0, "output_interval": 0.1, "courant": 0.2, "max_dt": 0.002},
+    "kernel": {"re_laplacian": 2.1},
+    "tank": {"min": [0, 0], "max": [2.4, 1.4], "open": ["top"]},
+    "fluid": [{"min": [0, 0], "max": [2.4, 1.2]}],
+    "bodies": [{"name": "box", "shape": "box", "size": [0.2, 0.2], "position": [1.2, 0.6]}]
+  })",
+                                 "box_at_rest.json");
+  const ForceRecord r = runBody(scene, 2.0);
+  const Eigen::Vector3d rest = r.mean(0.3, 2.0);
+  const double buoyancy = 1000 * 9.81 * 0.2 * 0.2;
+  std::printf("box at rest: force (%.2f, %.2f) N/m, buoyancy %.2f N/m; %zu fluid particles found inside it\n",
+              rest.x(), rest.y(), buoyancy, r.inside);
+  EXPECT_NEAR(rest.y() / buoyancy, 1.0, 0.05);
+  EXPECT_NEAR(rest.x(), 0.0, 0.05 * buoyancy);
+  EXPECT_EQ(r.inside, 0u);
+}
+
+// A plate 0.2 m high and 0.04 m thick pushed at 1 m/s for 1.5 m, 0.6 m under the surface (Re = 200,000): its
+// drag opposes the motion, and its coefficient Cd = F / (rho0 U^2 h / 2), with the tank's blockage (the plate
+// is a sixth of the depth: the flow past it is faster by 1 / (1 - 1/6), its dynamic pressure by 1.44), lies
+// within a factor 1.5 of a flat plate's 2.0 in two dimensions (Hoerner 1965). Measured: Cd 2.8
+// uncorrected, 1.9 corrected. At low speeds the estimate carries an offset of 25-30 N/m (Cd 37, 12 and 5.5 at
+// 0.1, 0.2 and 0.4 m/s, against 2): the particles in front of a moving wall sit closer than at rest, those
+// behind further. No fluid particle is inside the plate at any step.
+TEST(MovingBody, APlatePushedThroughStillWaterFeelsAFlatPlatesDrag) {
+  const Scene scene = parseScene(R"({
+    "format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02, "walls": "distance",
+    "time": {"end": 1.6, "output_interval": 0.1, "courant": 0.2, "max_dt": 0.002},
+    "kernel": {"re_laplacian": 2.1},
+    "tank": {"min": [0, 0], "max": [2.4, 1.4], "open": ["top"]},
+    "fluid": [{"min": [0, 0], "max": [2.4, 1.2]}],
+    "bodies": [{"name": "plate", "shape": "box", "size": [0.04, 0.2],
+                "path": [{"t": 0, "position": [0.4, 0.6]}, {"t": 0.1, "position": [0.4, 0.6]},
+                         {"t": 1.6, "position": [1.9, 0.6]}]}]
+  })",
+                                 "moving_plate.json");
+  const ForceRecord r = runBody(scene, 1.6);
+  const double U = 1.0, h = 0.2, blockage = h / 1.2;
+  const Eigen::Vector3d moving = r.mean(0.6, 1.6);
+  const double cd = -moving.x() / (0.5 * 1000 * U * U * h);
+  const double corrected = cd * std::pow(1.0 - blockage, 2);
+  std::printf(
+      "plate moving at %.1f m/s: force (%.1f, %.1f) N/m, Cd %.2f (%.2f corrected for blockage); %zu fluid "
+      "particles found inside it\n",
+      U, moving.x(), moving.y(), cd, corrected, r.inside);
+  EXPECT_LT(moving.x(), 0.0) << "drag opposes the motion";
+  EXPECT_GE(corrected, 2.0 / 1.5);
+  EXPECT_LE(corrected, 2.0 * 1.5);
+  EXPECT_EQ(r.inside, 0u);
+}
+
+// Bad bodies are refused with the file, the JSON pointer and what is wrong: with particle walls, thinner
+// than the distance walls' reach, without a size or radius, with keyframes out of order, with both a path
+// and a position.
+TEST(MovingBody, BadBodiesAreRefusedNamingThePlace) {
+  auto refusal = [](const std::string& walls, const std::string& body) {
+    const std::string text = R"({"format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02,
+      "walls": ")" + walls + R"(", "time": {"end": 0.1}, "kernel": {"re_laplacian": 2.1},
+      "tank": {"min": [0, 0], "max": [1, 1]}, "fluid": [{"min": [0, 0], "max": [1, 0.5]}],
+      "bodies": [)" + body + "]}";
+    try {
+      parseScene(text, "bodies.json");
+    } catch (const InputError& e) {
+      return e.pointer() + ": " + e.what();
+    }
+    return std::string("(no error)");
+  };
+  const std::string box = R"({"shape": "box", "size": [0.1, 0.1], "position": [0.5, 0.8]})";
+  EXPECT_EQ(refusal("distance", box), "(no error)");
+  std::string r = refusal("particles", box);
+  EXPECT_NE(r.find("/bodies: "), std::string::npos) << r;
+  EXPECT_NE(r.find("need distance walls"), std::string::npos) << r;
+  r = refusal("distance", R"({"shape": "box", "size": [0.01, 0.1], "position": [0.5, 0.8]})");
+  EXPECT_NE(r.find("/bodies/0: "), std::string::npos) << r;
+  EXPECT_NE(r.find("thinner than the distance walls' reach"), std::string::npos) << r;
+  r = refusal("distance", R"({"shape": "sphere", "position": [0.5, 0.8]})");
+  EXPECT_NE(r.find("/bodies/0/radius: "), std::string::npos) << r;
+  r = refusal("distance", R"({"shape": "box", "size": [0.1, 0.1],
+                "path": [{"t": 1, "position": [0.5, 0.8]}, {"t": 1, "position": [0.6, 0.8]}]})");
+  EXPECT_NE(r.find("/bodies/0/path/1/t: "), std::string::npos) << r;
+  r = refusal("distance", R"({"shape": "box", "size": [0.1, 0.1], "position": [0.5, 0.8],
+                "path": [{"t": 0, "position": [0.5, 0.8]}]})");
+  EXPECT_NE(r.find("/bodies/0/path: "), std::string::npos) << r;
+  r = refusal("distance", R"({"shape": "cone", "radius": 0.1, "position": [0.5, 0.8]})");
+  EXPECT_NE(r.find("/bodies/0/shape: "), std::string::npos) << r;
+}
+
+// A body's motion: linear between keyframes, held before the first and after the last; one keyframe and a
+// velocity is a constant motion. Capsules lie along the up axis.
+TEST(MovingBody, PathsAndShapes) {
+  Body b;
+  b.path = {{1.0, {0, 0, 0}}, {3.0, {2, 0, 0}}};
+  EXPECT_EQ(b.centreAt(0.0), Eigen::Vector3d(0, 0, 0));
+  EXPECT_EQ(b.centreAt(2.0), Eigen::Vector3d(1, 0, 0));
+  EXPECT_EQ(b.centreAt(5.0), Eigen::Vector3d(2, 0, 0));
+  EXPECT_EQ(b.velocityAt(2.0), Eigen::Vector3d(1, 0, 0));
+  EXPECT_EQ(b.velocityAt(4.0), Eigen::Vector3d(0, 0, 0));
+  b.path = {{0.0, {1, 0, 0}}};
+  b.velocity = {0, 0.5, 0};
+  EXPECT_EQ(b.centreAt(2.0), Eigen::Vector3d(1, 1, 0));
+  b.shape = BodyShape::Capsule;
+  b.radius = 0.1;
+  b.length = 0.8;
+  EXPECT_NEAR(b.distance({0, 0, 0.5}, 3), 0.0, 1e-12);    // the top cap's apex
+  EXPECT_NEAR(b.distance({0.3, 0, 0.2}, 3), 0.2, 1e-12);  // beside the cylinder
+  EXPECT_NEAR(b.distance({0, 0, 0}, 3), -0.1, 1e-12);
+  b.shape = BodyShape::Box;
+  b.size = {0.2, 0.4, 0.6};
+  EXPECT_NEAR(b.distance({0, 0, 0}, 3), -0.1, 1e-12);
+  EXPECT_NEAR(b.distance({0.4, 0, 0}, 3), 0.3, 1e-12);
+  EXPECT_NEAR(b.distance({0.4, 0.6, 0}, 2), std::hypot(0.3, 0.4), 1e-12);
+}
