@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 #include "mpscave/sim/Errors.hpp"
 #include "mpscave/sim/Run.hpp"
@@ -172,4 +173,66 @@ TEST(MovingBody, PathsAndShapes) {
   EXPECT_NEAR(b.distance({0, 0, 0}, 3), -0.1, 1e-12);
   EXPECT_NEAR(b.distance({0.4, 0, 0}, 3), 0.3, 1e-12);
   EXPECT_NEAR(b.distance({0.4, 0.6, 0}, 2), std::hypot(0.3, 0.4), 1e-12);
+}
+
+// A leg in 3D: a vertical capsule 0.1 m across walked at 0.5 m/s through water 0.2 m deep leaves a wake:
+// by the end of its walk the water stands higher in front of it than behind it by at least half the bow
+// wave's U^2 / 2g (6 mm; measured 0.201 m in front, 0.185 m behind), and no fluid particle is inside it at
+// any step.
+TEST(MovingBody, ALegWalkedThroughShallowWaterLeavesAWake) {
+  const Scene scene = parseScene(R"({
+    "format": "mpscave-scene", "version": 1, "dimension": 3, "l0": 0.02, "walls": "distance",
+    "time": {"end": 1.2, "output_interval": 0.1, "courant": 0.2, "max_dt": 0.002},
+    "kernel": {"re_gradient": 2.1, "re_laplacian": 2.1},
+    "tank": {"min": [0, 0, 0], "max": [1.2, 0.4, 0.4], "open": ["top"]},
+    "fluid": [{"min": [0, 0, 0], "max": [1.2, 0.4, 0.2]}],
+    "bodies": [{"name": "leg", "shape": "capsule", "radius": 0.05, "length": 0.3,
+                "path": [{"t": 0, "position": [0.3, 0.2, 0.22]}, {"t": 0.2, "position": [0.3, 0.2, 0.22]},
+                         {"t": 1.2, "position": [0.8, 0.2, 0.22]}]}]
+  })",
+                                 "leg.json");
+  auto sim = Simulation::create(scene);
+  std::size_t inside = 0;
+  RunCallbacks callbacks;
+  callbacks.onStep = [&](const StepReport&, const Simulation& s) {
+    const Body& leg = s.scene().bodies[0];
+    const Eigen::Vector3d c = leg.centreAt(s.time());
+    const Snapshot snap = s.fluidSnapshot();
+    for (std::size_t i = 0; i < snap.size(); ++i)
+      if (leg.distance(snap.positions[i].cast<double>() - c, 3) < 0.0) ++inside;
+  };
+  runSimulation(*sim, 1.2, callbacks);
+  // The water's height in front of the leg and behind it: over the lattice columns (l0 square) of a band
+  // 0.1 m wide across its path, from 0.06 to 0.12 m ahead of its centre and as far behind, the mean of the
+  // highest particle centre, l0/2 added.
+  const Snapshot s = sim->fluidSnapshot();
+  const double x = 0.8, l0 = 0.02;
+  std::map<std::pair<int, int>, double> top;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Eigen::Vector3f& p = s.positions[i];
+    const double ahead = p.x() - x;
+    if (std::abs(p.y() - 0.2) > 0.05 || std::abs(ahead) < 0.06 || std::abs(ahead) > 0.12) continue;
+    const auto column =
+        std::make_pair(static_cast<int>(std::floor(p.x() / l0)), static_cast<int>(std::floor(p.y() / l0)));
+    auto [it, fresh] = top.emplace(column, p.z());
+    if (!fresh) it->second = std::max(it->second, static_cast<double>(p.z()));
+  }
+  double front = 0.0, behind = 0.0;
+  int inFront = 0, inBehind = 0;
+  for (const auto& [column, z] : top)
+    if ((column.first + 0.5) * l0 > x) {
+      front += z + 0.5 * l0;
+      ++inFront;
+    } else {
+      behind += z + 0.5 * l0;
+      ++inBehind;
+    }
+  front /= std::max(inFront, 1);
+  behind /= std::max(inBehind, 1);
+  std::printf(
+      "leg at %.2f m/s: water %.3f m high in front of it, %.3f m behind it (0.2 at rest); %zu fluid "
+      "particles found inside it\n",
+      0.5, front, behind, inside);
+  EXPECT_GT(front - behind, 0.5 * 0.5 * 0.5 / (2 * 9.81));
+  EXPECT_EQ(inside, 0u);
 }
