@@ -92,7 +92,9 @@ class CacheFrames final : public WaterFrames {
     }
     // The scene's meshes, when its file is still where the bake read it.
     if (!scene.empty() && std::filesystem::exists(scene)) {
-      statics_ = sceneStatics(sim::loadScene(scene));
+      const sim::Scene loaded = sim::loadScene(scene);
+      statics_ = sceneStatics(loaded);
+      if (loaded.dimension == 3) bodies_ = loaded.bodies;
     } else if (!scene.empty()) {
       std::fprintf(stderr, "warning: %s: the scene %s is gone; playing the water without its meshes\n",
                    path.c_str(), scene.c_str());
@@ -106,6 +108,7 @@ class CacheFrames final : public WaterFrames {
   bool planar() const override { return reader_.header().dimension == 2; }
   std::optional<sim::Viewer> viewer() const override { return viewer_; }
   std::vector<render::SceneMesh> statics() const override { return statics_; }
+  std::vector<sim::Body> bodies() const override { return bodies_; }
   render::TriangleMesh mesh(std::size_t k) override {
     const sim::CacheFrame f = reader_.read(k);
     if (!f.extra.empty()) return decodeMesh(f.extra, path_, k);
@@ -141,6 +144,7 @@ class CacheFrames final : public WaterFrames {
   sim::ParticleCacheReader reader_;
   sim::WaterSurface section_;
   std::optional<sim::Viewer> viewer_;
+  std::vector<sim::Body> bodies_;
   std::vector<render::SceneMesh> statics_;
   Eigen::AlignedBox3f bounds_;
   std::unique_ptr<render::SurfaceReconstructor> reconstructor_;

@@ -271,6 +271,12 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, vr::Display d
   int frameLimit = o.frames > 0 ? o.frames : std::numeric_limits<int>::max();
   if (water && !o.window && o.frames <= 0) frameLimit = static_cast<int>(water->count());
   std::size_t shownWater = static_cast<std::size_t>(-1);
+  // Kinematic bodies: their meshes about their centres, moved each frame to where the shown water's time
+  // has them.
+  const std::vector<sim::Body> bodies = water ? water->bodies() : std::vector<sim::Body>{};
+  std::vector<render::SceneMesh> bodyMeshes, movedBodies;
+  for (const sim::Body& b : bodies) bodyMeshes.push_back(bodyMesh(b));
+  double waterTime = 0.0;
   for (int frame = 0; frame < frameLimit; ++frame) {
     if (interrupted()) break;  // as Escape
     // Windows run on the wall clock; off-screen frames on the frame clock (same command, same images).
@@ -279,6 +285,7 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, vr::Display d
       if (auto m = water->newest()) {
         renderer.setWater(*m);
         shownWater = shownWater + 1;
+        waterTime = water->newestTime();
       } else if (water->ended()) {
         break;
       }
@@ -297,6 +304,15 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, vr::Display d
         renderer.setWater(water->mesh(k));
         shownWater = k;
       }
+      waterTime = water->time(k);
+    }
+    if (!bodies.empty()) {
+      movedBodies = bodyMeshes;
+      for (std::size_t b = 0; b < bodies.size(); ++b) {
+        const Eigen::Vector3f centre = bodies[b].centreAt(waterTime).cast<float>();
+        for (auto& p : movedBodies[b].mesh.positions) p += centre;
+      }
+      renderer.setMovingMeshes(movedBodies);
     }
     const double dt = frame > 0 ? t - previous : 0.0;
     previous = t;

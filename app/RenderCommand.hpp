@@ -59,12 +59,16 @@ class WaterFrames {
   virtual std::optional<sim::Viewer> viewer() const = 0;
   /// Static meshes drawn with the water (furniture, buildings, the tank's floor).
   virtual std::vector<render::SceneMesh> statics() const { return {}; }
+  /// The scene's kinematic bodies, drawn where their path has them at the water's time (3D scenes).
+  virtual std::vector<sim::Body> bodies() const { return {}; }
   /// Called once the display is ready (context, shaders, windows), just before the first frame.
   virtual void start() {}
   /// Live sources (`mpscave run` in a window): frames come as they are made; the loop takes the newest.
   virtual bool live() const { return false; }
   /// Live: the newest mesh if one arrived since the last call.
   virtual std::optional<render::TriangleMesh> newest() { return std::nullopt; }
+  /// Live: the simulated time of the mesh newest() returned last, s.
+  virtual double newestTime() const { return 0.0; }
   /// Live: nothing more will come.
   virtual bool ended() const { return false; }
   /// Live sources: hold the simulation (true) or let it go on (false); the clock skips the pause.

@@ -92,6 +92,13 @@ class Pipeline final : public WaterFrames {
   bool planar() const override { return scene_.dimension == 2; }
   std::optional<sim::Viewer> viewer() const override { return scene_.viewer; }
   std::vector<render::SceneMesh> statics() const override { return statics_; }
+  std::vector<sim::Body> bodies() const override {
+    return scene_.dimension == 3 ? scene_.bodies : std::vector<sim::Body>{};
+  }
+  double newestTime() const override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return shownTime_;
+  }
   bool live() const override { return !lockStep_; }
 
   /// Lock step: the mesh of frame k (waits for it).
@@ -117,6 +124,7 @@ class Pipeline final : public WaterFrames {
     if (failure_) std::rethrow_exception(failure_);
     if (!latestMesh_ || latestMesh_->version == shownVersion_) return std::nullopt;
     shownVersion_ = latestMesh_->version;
+    shownTime_ = latestMesh_->time;
     return latestMesh_->mesh;
   }
   bool ended() const override {
@@ -289,6 +297,7 @@ class Pipeline final : public WaterFrames {
   std::size_t meshBase_ = 0;
   std::shared_ptr<const sim::Snapshot> latestSnapshot_;
   std::optional<Meshed> latestMesh_;
+  double shownTime_ = 0.0;  // of the mesh newest() returned last
   std::uint64_t shownVersion_ = 0;
   std::uint64_t published_ = 0, skipped_ = 0, steps_ = 0, surfaces_ = 0;
   double simTime_ = 0.0, surfaceMs_ = 0.0, pacedSeconds_ = 0.0;

@@ -107,6 +107,21 @@ std::vector<render::SceneMesh> sceneStatics(const sim::Scene& scene) {
   return statics;
 }
 
+render::SceneMesh bodyMesh(const sim::Body& body) {
+  render::SceneMesh m;
+  m.name = body.name;
+  m.colour = {0.8f, 0.45f, 0.25f};
+  if (body.shape == sim::BodyShape::Box) {
+    const Eigen::Vector3f half = (0.5 * body.size).cast<float>();
+    m.mesh = render::boxMesh(-half, half);
+  } else {
+    m.mesh =
+        render::capsuleMesh(static_cast<float>(body.radius),
+                            body.shape == sim::BodyShape::Capsule ? static_cast<float>(body.length) : 0.0f);
+  }
+  return m;
+}
+
 SceneGeometry loadSceneGeometry(const sim::Scene& scene) {
   SceneGeometry g;
   g.statics = sceneStatics(scene);

@@ -21,6 +21,9 @@ struct SceneGeometry {
 /// distance walls for one with a part thinner than their reach.
 SceneGeometry loadSceneGeometry(const sim::Scene& scene);
 
+/// A kinematic body's mesh about its centre (3D; a capsule along z), in its display colour.
+render::SceneMesh bodyMesh(const sim::Body& body);
+
 /// Only what the display draws (no level sets): for playing a baked cache.
 std::vector<render::SceneMesh> sceneStatics(const sim::Scene& scene);
 

@@ -254,6 +254,7 @@ struct Renderer::Impl {
   Program sky, opaque, depth, water, particles, legend, present;
   gl::Object emptyVao;  // for the full-screen triangle
   std::vector<GpuMesh> meshes;
+  std::vector<GpuMesh> moving;  // kinematic bodies, replaced every frame
   GpuMesh ground, waterMesh;
   bool haveWater = false;
   // Particle view
@@ -278,6 +279,7 @@ struct Renderer::Impl {
   void shadowPass() {
     Eigen::AlignedBox3f box;
     for (const auto& m : meshes) box.extend(m.bounds);
+    for (const auto& m : moving) box.extend(m.bounds);
     if (haveWater && !showParticles) box.extend(waterMesh.bounds);
     if (showParticles) box.extend(particleBounds);
     if (box.isEmpty() || !settings.shadows) return;
@@ -301,6 +303,7 @@ struct Renderer::Impl {
     depth.set("uView", lightView);
     depth.set("uLightViewProjection", lightViewProjection);
     for (const auto& m : meshes) draw(m);
+    for (const auto& m : moving) draw(m);
     if (haveWater && !showParticles) draw(waterMesh);
   }
 
@@ -346,6 +349,10 @@ struct Renderer::Impl {
     }
     opaque.set("uChecker", 0);
     for (const auto& m : meshes) {
+      opaque.set("uColour", m.colour);
+      draw(m);
+    }
+    for (const auto& m : moving) {
       opaque.set("uColour", m.colour);
       draw(m);
     }
@@ -547,6 +554,15 @@ void Renderer::setWater(const TriangleMesh& mesh) {
   impl_->context->makeCurrent();  // a window's context may have been current since
   upload(mesh, impl_->waterMesh);
   impl_->haveWater = true;
+}
+
+void Renderer::setMovingMeshes(const std::vector<SceneMesh>& meshes) {
+  impl_->context->makeCurrent();
+  impl_->moving.resize(meshes.size());
+  for (std::size_t k = 0; k < meshes.size(); ++k) {
+    upload(meshes[k].mesh, impl_->moving[k]);
+    impl_->moving[k].colour = meshes[k].colour;
+  }
 }
 
 void Renderer::setSceneMeshes(const std::vector<SceneMesh>& meshes) {

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -47,6 +48,45 @@ TriangleMesh boxMesh(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
       else
         m.indices.insert(m.indices.end(), {base, base + 2, base + 1, base, base + 3, base + 2});
     }
+  return m;
+}
+
+TriangleMesh capsuleMesh(float radius, float length, int segments) {
+  // Rings from the bottom pole to the top one: a hemisphere's rings at z = -length/2, then the top's at
+  // +length/2 (the cylinder is the band between the two equators).
+  TriangleMesh m;
+  const int rings = segments / 2;  // per hemisphere, pole excluded
+  const float pi = 3.14159265358979f;
+  auto ring = [&](float polar, float z0) {  // polar angle from +z
+    for (int k = 0; k < segments; ++k) {
+      const float a = 2.0f * pi * static_cast<float>(k) / static_cast<float>(segments);
+      const Eigen::Vector3f n(std::sin(polar) * std::cos(a), std::sin(polar) * std::sin(a), std::cos(polar));
+      m.positions.push_back(radius * n + Eigen::Vector3f(0, 0, z0));
+      m.normals.push_back(n);
+    }
+  };
+  m.positions.push_back({0, 0, -0.5f * length - radius});
+  m.normals.push_back({0, 0, -1});
+  for (int r = rings - 1; r >= 0; --r)
+    ring(0.5f * pi + 0.5f * pi * static_cast<float>(r) / rings, -0.5f * length);
+  for (int r = 0; r < rings; ++r) ring(0.5f * pi - 0.5f * pi * static_cast<float>(r) / rings, 0.5f * length);
+  m.positions.push_back({0, 0, 0.5f * length + radius});
+  m.normals.push_back({0, 0, 1});
+  const auto n = static_cast<std::uint32_t>(segments);
+  const auto top = static_cast<std::uint32_t>(m.positions.size() - 1);
+  const std::uint32_t ringCount = 2 * static_cast<std::uint32_t>(rings);
+  for (std::uint32_t k = 0; k < n; ++k) {  // bottom cap fan (seen from below: counter-clockwise)
+    m.indices.insert(m.indices.end(), {0u, 1 + (k + 1) % n, 1 + k});
+  }
+  for (std::uint32_t r = 0; r + 1 < ringCount; ++r)
+    for (std::uint32_t k = 0; k < n; ++k) {
+      const std::uint32_t a = 1 + r * n + k, b = 1 + r * n + (k + 1) % n;
+      const std::uint32_t c = a + n, d = b + n;
+      m.indices.insert(m.indices.end(), {a, b, d, a, d, c});
+    }
+  const std::uint32_t last = 1 + (ringCount - 1) * n;
+  for (std::uint32_t k = 0; k < n; ++k)
+    m.indices.insert(m.indices.end(), {top, last + k, last + (k + 1) % n});
   return m;
 }
 

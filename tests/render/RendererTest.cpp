@@ -126,6 +126,28 @@ TEST(Renderer, WorldPointLandsOnItsPixel) {
   EXPECT_NEAR(red.cy, expected.y(), 1.0);
 }
 
+// A moving mesh (a kinematic body) lands where it is given, and moves when given again: a red capsule
+// drawn at one point, then at another, is seen there and no longer at the first; the static meshes stay.
+TEST(Renderer, MovingMeshesAreDrawnWhereTheyAreEachFrame) {
+  Renderer r(context(), plain());
+  const View v = cameraView({1.6f, -1.9f, 1.1f}, {0.0f, 0.1f, 0.2f});
+  TriangleMesh capsule = capsuleMesh(0.04f, 0.1f);
+  EXPECT_TRUE(topologyDefects(capsule).closedAndConsistent());
+  EXPECT_GT(enclosedVolume(capsule), 0.0);
+  for (const Eigen::Vector3f& at : {Eigen::Vector3f(0.3f, -0.2f, 0.4f), Eigen::Vector3f(-0.3f, 0.3f, 0.1f)}) {
+    TriangleMesh moved = capsule;
+    for (auto& p : moved.positions) p += at;
+    r.setMovingMeshes({{"body", moved, Eigen::Vector3f(0.9f, 0.02f, 0.02f)}});
+    const RedPixels red = redPixels(renderOne(r, v));
+    ASSERT_GT(red.count, 10);
+    const Eigen::Vector2d expected = project(v, at);
+    EXPECT_NEAR(red.cx, expected.x(), 2.0);
+    EXPECT_NEAR(red.cy, expected.y(), 2.0);
+  }
+  r.setMovingMeshes({});
+  EXPECT_EQ(redPixels(renderOne(r, v)).count, 0);
+}
+
 // An off-axis frustum (as a CAVE wall gives) shows a wall-sized rectangle at the predicted pixels.
 TEST(Renderer, OffAxisProjectionRendersTheExpectedSubRectangle) {
   Renderer r(context(), plain());

@@ -82,6 +82,9 @@ class Renderer {
 
   void setWater(const TriangleMesh& mesh);
   void setSceneMeshes(const std::vector<SceneMesh>& meshes);
+  /// Meshes that move from frame to frame (kinematic bodies), drawn and shadowed with the scene's: replaced
+  /// at every call, each in the buffers of the one before it.
+  void setMovingMeshes(const std::vector<SceneMesh>& meshes);
   /// Shows particles instead of the water mesh (the particle view); the colour legend is drawn in each
   /// view's top-right corner. Throws std::invalid_argument for a field the snapshot does not have.
   void setParticles(const sim::Snapshot& snapshot, const ParticleColouring& colouring);

@@ -23,6 +23,10 @@ struct TriangleMesh {
 /// An axis-aligned box with flat outward normals (24 vertices, 12 triangles).
 TriangleMesh boxMesh(const Eigen::Vector3f& min, const Eigen::Vector3f& max);
 
+/// A capsule about the origin along z: a cylinder of `length` between two hemispheres of `radius` (a
+/// sphere when length is 0), smooth normals, `segments` around.
+TriangleMesh capsuleMesh(float radius, float length, int segments = 24);
+
 /// Volume enclosed by a closed mesh (divergence theorem), m^3; positive when faces wind outward.
 double enclosedVolume(const TriangleMesh& mesh);
 
