@@ -66,6 +66,13 @@ class Boundary {
   virtual Vec movingViscousSum(const WallTerms<Dim>& wall) const = 0;
   /// Moves the kinematic bodies to time t (s): their centres and velocities for what follows.
   virtual void setTime(double t) = 0;
+  /// Floating bodies: where this step of dt (s) has them at their velocity, for the step's operators.
+  virtual void moveFloating(double dt) = 0;
+  /// Floating bodies: their velocity from the water's force on each (forces[k], N or N/m, for every
+  /// body) and gravity over dt, and their position at the step's end from it.
+  virtual void pushFloating(const std::vector<Vec>& forces, double dt) = 0;
+  /// Body k's centre now, m (0 for particle walls, which have none).
+  virtual Vec bodyCentre(std::size_t k) const = 0;
   /// The fastest solid's speed at the time set, m/s (the time step's Courant condition).
   virtual double fastestSolid() const = 0;
   /// A fluid particle found inside a moving solid or closer to it than `margin` (m) is put back on the
@@ -108,6 +115,9 @@ class ParticleWalls final : public Boundary<Dim> {
   Vec velocityDifference(const Vec&, const WallTerms<Dim>&) const override { return Vec::Zero(); }
   Vec movingViscousSum(const WallTerms<Dim>&) const override { return Vec::Zero(); }
   void setTime(double) override {}
+  void moveFloating(double) override {}
+  void pushFloating(const std::vector<Vec>&, double) override {}
+  Vec bodyCentre(std::size_t) const override { return Vec::Zero(); }
   double fastestSolid() const override { return 0.0; }
   void keepOutOfMovingSolids(Vec&, Vec&, double, double) const override {}
   Vec collision(const Vec&, const Vec&, double) const override { return Vec::Zero(); }
@@ -139,7 +149,14 @@ class DistanceWallModel final : public Boundary<Dim> {
         staticSolids_(staticSolids),
         slip_(slip),
         reLap_(reLaplacian) {
-    for (const Body& b : bodies) bodies_.push_back({b, {}, Vec::Zero(), Vec::Zero()});
+    for (const Body& b : bodies) {
+      MovingBody m{b, {}, Vec::Zero(), Vec::Zero(), Vec::Zero(), b.density * b.volume(Dim)};
+      if (b.floating()) {
+        m.centre = m.start = b.path.front().position.template head<Dim>();
+        m.velocity = b.velocity.template head<Dim>();
+      }
+      bodies_.push_back(m);
+    }
   }
 
   /// The static solids' map over [lo, hi], its nodes on the lattice through `lattice`. The meshes' normal
@@ -232,10 +249,28 @@ class DistanceWallModel final : public Boundary<Dim> {
 
   void setTime(double t) override {
     for (MovingBody& m : bodies_) {
+      if (m.body.floating()) continue;
       m.centre = m.body.centreAt(t).template head<Dim>();
       m.velocity = m.body.velocityAt(t).template head<Dim>();
     }
   }
+  void moveFloating(double dt) override {
+    for (MovingBody& m : bodies_)
+      if (m.body.floating()) {
+        m.start = m.centre;
+        m.centre = m.start + dt * m.velocity;
+      }
+  }
+  /// Semi-implicit Euler: v += dt (F / m + g), then x = x_start + dt v.
+  void pushFloating(const std::vector<Vec>& forces, double dt) override {
+    for (std::size_t k = 0; k < bodies_.size(); ++k) {
+      MovingBody& m = bodies_[k];
+      if (!m.body.floating()) continue;
+      m.velocity += dt * (forces[k] / m.mass + this->gravity_);
+      m.centre = m.start + dt * m.velocity;
+    }
+  }
+  Vec bodyCentre(std::size_t k) const override { return bodies_[k].centre; }
   double fastestSolid() const override {
     double v = 0.0;
     for (const MovingBody& m : bodies_) v = std::max(v, m.velocity.norm());
@@ -279,6 +314,8 @@ class DistanceWallModel final : public Boundary<Dim> {
     Body body;
     DistanceWalls<Dim> map;
     Vec centre, velocity;
+    Vec start;    ///< floating: the centre at the step's start
+    double mass;  ///< floating: kg (kg/m in 2D)
   };
   const std::vector<MovingBody>& bodies() const { return bodies_; }
   /// Body k's own terms at x (none beyond its reach).

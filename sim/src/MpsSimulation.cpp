@@ -139,6 +139,7 @@ StepReport MpsSimulation<Dim>::step(double limit) {
     predict(dt, report.emitted == 0 && report.removed == 0);
     checkMoved("prediction");
     boundary_->setTime(time_ + dt);  // the bodies where U* is: the collisions and process 2 see them there
+    boundary_->moveFloating(dt);
     sortAndListNeighbours();
     collide(dt);
     checkMoved("collisions");
@@ -151,6 +152,7 @@ StepReport MpsSimulation<Dim>::step(double limit) {
   if (scene_.compressibility == 0.0) excludeClustersWithoutDirichlet(report);
   solve(report);
   correct(dt);
+  if (!scene_.bodies.empty()) boundary_->pushFloating(bodyForce_, dt);
   checkState();
   for (std::size_t k = 0; k < scene_.inflows.size(); ++k)
     if (inflowActive(scene_.inflows[k])) inflowTravel_[k] += scene_.inflows[k].velocity.norm() * dt;
@@ -205,6 +207,11 @@ Snapshot MpsSimulation<Dim>::snapshotHeader() const {
   s.time = time_;
   s.step = step_;
   s.l0 = l0_;
+  for (std::size_t k = 0; k < scene_.bodies.size(); ++k) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    c.head<Dim>() = boundary_->bodyCentre(k);
+    s.bodyCentres.push_back(c);
+  }
   return s;
 }
 
@@ -317,8 +324,11 @@ Diagnostics MpsSimulation<Dim>::diagnostics() const {
   for (std::size_t k = 0; k < scene_.bodies.size(); ++k) {
     BodyState b;
     b.name = scene_.bodies[k].name;
-    b.centre = scene_.bodies[k].centreAt(time_);
+    b.centre.head<Dim>() = boundary_->bodyCentre(k);
     b.velocity = scene_.bodies[k].velocityAt(time_);
+    if (scene_.bodies[k].floating())
+      b.velocity.head<Dim>() =
+          static_cast<const DistanceWallModel<Dim>*>(boundary_.get())->bodies()[k].velocity;
     b.force.head<Dim>() = bodyForce_[k];
     d.bodies.push_back(b);
   }

@@ -327,6 +327,10 @@ const std::vector<Section>& schema() {
            {"path", Kind::Array, "", "null",
             "The centre's keyframes (see /bodies/*/path/*), linear between, held before the first and after "
             "the last; instead of position and velocity."},
+           {"density", Kind::Number, "kg/m^3", "null",
+            "Floating: the body is moved by the water's force and gravity from position at velocity "
+            "(translation only: it does not turn); null for a kinematic body.",
+            0, kInf, true},
        }},
       {"/bodies/*/path/*",
        "A keyframe of a body's centre.",
@@ -791,6 +795,12 @@ Scene parseScene(const std::string& jsonText, const std::string& file) {
       b.radius = *radius;
       if (b.shape == BodyShape::Capsule) b.length = r.optionalNumber("length").value_or(0.0);
     }
+    if (auto density = r.optionalNumber("density")) {
+      if (r.has("path"))
+        throw InputError(file, ptr + "/path",
+                         "a floating body starts at a position (and velocity), not on a path");
+      b.density = *density;
+    }
     if (r.has("path")) {
       if (r.has("position") || r.has("velocity"))
         throw InputError(file, ptr + "/path", "give a path, or a position (and velocity), not both");
@@ -983,6 +993,20 @@ double Body::distance(const Eigen::Vector3d& local, int dim) const {
       }
       return std::sqrt(r2) - radius;
     }
+  }
+  return 0.0;
+}
+
+double Body::volume(int dim) const {
+  const double pi = 3.14159265358979323846;
+  switch (shape) {
+    case BodyShape::Box:
+      return dim == 2 ? size.x() * size.y() : size.x() * size.y() * size.z();
+    case BodyShape::Sphere:
+      return dim == 2 ? pi * radius * radius : 4.0 / 3.0 * pi * radius * radius * radius;
+    case BodyShape::Capsule:
+      return dim == 2 ? pi * radius * radius + 2.0 * radius * length
+                      : 4.0 / 3.0 * pi * radius * radius * radius + pi * radius * radius * length;
   }
   return 0.0;
 }

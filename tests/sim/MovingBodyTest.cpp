@@ -236,3 +236,58 @@ TEST(MovingBody, ALegWalkedThroughShallowWaterLeavesAWake) {
   EXPECT_GT(front - behind, 0.5 * 0.5 * 0.5 / (2 * 9.81));
   EXPECT_EQ(inside, 0u);
 }
+
+namespace {
+
+/// A 2D box 0.2 m square of `density`, released with its bottom 0.05 m under the surface of still water
+/// 0.6 m deep in a tank 1.6 m wide: from 2 to 4 s, its mean draft (the water level away from it less its
+/// bottom) as a fraction of its height.
+double floatingDraft(double density) {
+  char text[2048];
+  std::snprintf(text, sizeof text, R"({
+    "format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02, "walls": "distance",
+    "time": {"end": 4.0, "output_interval": 0.05, "courant": 0.2, "max_dt": 0.002},
+    "kernel": {"re_laplacian": 2.1},
+    "tank": {"min": [0, 0], "max": [1.6, 1.0], "open": ["top"]},
+    "fluid": [{"min": [0, 0], "max": [1.6, 0.6]}],
+    "bodies": [{"name": "box", "shape": "box", "size": [0.2, 0.2], "position": [0.8, 0.65], "density": %g}]
+  })",
+                density);
+  auto sim = Simulation::create(parseScene(text, "floating_box.json"));
+  double draft = 0.0;
+  int samples = 0;
+  RunCallbacks callbacks;
+  callbacks.onOutput = [&](const Simulation& s, const StepReport&) {
+    const Diagnostics d = s.diagnostics();
+    if (s.time() < 2.0 - 1e-9) return;
+    // The water level: the mean highest particle (plus l0/2) of the columns more than 0.3 m from the box.
+    const Snapshot snap = s.fluidSnapshot();
+    std::map<int, double> top;
+    for (std::size_t i = 0; i < snap.size(); ++i) {
+      if (std::abs(snap.positions[i].x() - 0.8) < 0.4) continue;
+      const int column = static_cast<int>(std::floor(snap.positions[i].x() / 0.02));
+      auto [it, fresh] = top.emplace(column, snap.positions[i].y());
+      if (!fresh) it->second = std::max(it->second, static_cast<double>(snap.positions[i].y()));
+    }
+    double level = 0.0;
+    for (const auto& [column, y] : top) level += y + 0.01;
+    level /= static_cast<double>(top.size());
+    draft += level - (d.bodies[0].centre.y() - 0.1);
+    ++samples;
+  };
+  runSimulation(*sim, 4.0, callbacks);
+  return draft / samples / 0.2;
+}
+
+}  // namespace
+
+// Archimedes: a floating box settles at the draft where the water it displaces weighs what it weighs, its
+// density's fraction of its height (0.5 at 500 kg/m^3, 0.8 at 800), within 5 %.
+TEST(MovingBody, AFloatingBoxSettlesAtArchimedesDraft) {
+  for (const double density : {500.0, 800.0}) {
+    const double draft = floatingDraft(density);
+    std::printf("box of %.0f kg/m^3: draft %.3f of its height (Archimedes: %.3f)\n", density, draft,
+                density / 1000.0);
+    EXPECT_NEAR(draft / (density / 1000.0), 1.0, 0.05);
+  }
+}

@@ -125,6 +125,12 @@ struct Body {
   /// and after the last; one keyframe with `velocity` is a constant motion.
   std::vector<BodyKeyframe> path;
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  ///< m/s, with a one-keyframe path
+  /// Floating: moved by the water's force and gravity from its start (the one keyframe) at its initial
+  /// velocity, kg/m^3; 0 for a kinematic body. Translation only (it does not turn).
+  double density = 0.0;
+  bool floating() const { return density > 0.0; }
+  /// Its volume in `dim` dimensions (m^3; m^2 in 2D: per metre of depth).
+  double volume(int dim) const;
   Eigen::Vector3d centreAt(double t) const;
   Eigen::Vector3d velocityAt(double t) const;
   /// Signed distance (m, negative inside) at `local`, a point relative to the centre, in `dim` dimensions.

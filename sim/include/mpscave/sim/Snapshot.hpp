@@ -23,6 +23,8 @@ struct Snapshot {
   std::vector<ParticleType> types;
   /// Named per-particle scalars: "pressure" (Pa), "number_density" (n/n0), "surface" (0/1).
   std::map<std::string, std::vector<float>> fields;
+  /// The scene's bodies' centres at `time`, in their order (m; floating ones where the water has moved them).
+  std::vector<Eigen::Vector3d> bodyCentres;
 
   std::size_t size() const { return positions.size(); }
 };
