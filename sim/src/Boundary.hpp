@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -261,13 +262,15 @@ class DistanceWallModel final : public Boundary<Dim> {
         m.centre = m.start + dt * m.velocity;
       }
   }
-  /// Semi-implicit Euler: v += dt (F / m + g), then x = x_start + dt v.
+  /// Semi-implicit Euler: v += dt (F / m + g), then x = x_start + dt v; then the contact with the static
+  /// solids (keepOffStaticSolids).
   void pushFloating(const std::vector<Vec>& forces, double dt) override {
     for (std::size_t k = 0; k < bodies_.size(); ++k) {
       MovingBody& m = bodies_[k];
       if (!m.body.floating()) continue;
       m.velocity += dt * (forces[k] / m.mass + this->gravity_);
       m.centre = m.start + dt * m.velocity;
+      keepOffStaticSolids(m);
     }
   }
   Vec bodyCentre(std::size_t k) const override { return bodies_[k].centre; }
@@ -316,6 +319,7 @@ class DistanceWallModel final : public Boundary<Dim> {
     Vec centre, velocity;
     Vec start;    ///< floating: the centre at the step's start
     double mass;  ///< floating: kg (kg/m in 2D)
+    std::vector<Vec> probes = {};  ///< floating: points of its surface about its centre (contacts)
   };
   const std::vector<MovingBody>& bodies() const { return bodies_; }
   /// Body k's own terms at x (none beyond its reach).
@@ -326,8 +330,86 @@ class DistanceWallModel final : public Boundary<Dim> {
   /// The collision's distance from the solids, in l0 (a tenth: at a quarter, the still-water tests' free
   /// surface moved 0.55 % of H instead of 0.33 %).
   static constexpr double kCollision = 0.1;
+  /// Coulomb friction of a floating body on a static solid (wood on stone, about).
+  static constexpr double kFriction = 0.5;
 
  private:
+  /// Points on a body's surface about its centre: a box's corners, edge middles and face centres; a sphere's
+  /// or capsule's points in 16 (2D) or 26 (3D) directions from its centre or its segment's ends.
+  static std::vector<Vec> surfaceProbes(const Body& b) {
+    std::vector<Vec> probes, directions;
+    int k[3] = {0, 0, 0};
+    for (k[2] = Dim == 3 ? -1 : 0; k[2] <= (Dim == 3 ? 1 : 0); ++k[2])
+      for (k[1] = -1; k[1] <= 1; ++k[1])
+        for (k[0] = -1; k[0] <= 1; ++k[0]) {
+          Vec d;
+          for (int a = 0; a < Dim; ++a) d[a] = k[a];
+          if (!d.isZero()) directions.push_back(d);
+        }
+    if (Dim == 2)  // and the eight between
+      for (int j = 0; j < 8; ++j) {
+        const double a = (j + 0.5) * 3.14159265358979 / 4.0;
+        Vec d = Vec::Zero();
+        d[0] = std::cos(a);
+        d[1] = std::sin(a);
+        directions.push_back(d);
+      }
+    if (b.shape == BodyShape::Box) {
+      const Vec half = (0.5 * b.size).template head<Dim>();
+      for (const Vec& d : directions)
+        if (d.cwiseAbs().maxCoeff() == 1.0 && (d.array() == d.array().round()).all())
+          probes.push_back(Vec(d.cwiseProduct(half)));
+      return probes;
+    }
+    const double half = b.shape == BodyShape::Capsule ? 0.5 * b.length : 0.0;
+    for (const Vec& d : directions) {
+      Vec p = b.radius * d.normalized();
+      p[Dim - 1] += d[Dim - 1] > 0 ? half : d[Dim - 1] < 0 ? -half : 0.0;
+      probes.push_back(p);
+      if (half > 0.0 && d[Dim - 1] == 0.0) {  // the cylinder's ends, on both sides
+        Vec q = p;
+        q[Dim - 1] = half;
+        probes.push_back(q);
+        q[Dim - 1] = -half;
+        probes.push_back(q);
+      }
+    }
+    return probes;
+  }
+
+  /// A floating body's contact with the static solids (tank, obstacles, meshes): where a point of its
+  /// surface comes closer to one than l0 (the layer of water a particle needs: without it, the particles
+  /// caught between a sinking box and the floor were squeezed out at 15 m/s), the body is moved back out
+  /// along that solid's normal by the deepest such point's excess and loses its velocity into it (an
+  /// inelastic contact) and, by Coulomb friction (kFriction), up to kFriction times that of its velocity
+  /// along the surface; up to Dim times, for corners.
+  void keepOffStaticSolids(MovingBody& m) const {
+    if (!staticSolids_) return;
+    if (m.probes.empty()) m.probes = surfaceProbes(m.body);
+    for (int pass = 0; pass < Dim; ++pass) {
+      double deepest = 0.0;
+      Vec normal = Vec::Zero();
+      for (const Vec& p : m.probes) {
+        Vec n;
+        const double phi =
+            distance_(Vec(m.centre + p), n, std::numeric_limits<double>::infinity()) - this->l0_;
+        if (phi < deepest && !n.isZero()) {
+          deepest = phi;
+          normal = n;
+        }
+      }
+      if (deepest >= 0.0) return;
+      m.centre -= deepest * normal;
+      const double into = m.velocity.dot(normal);
+      if (into < 0.0) {
+        m.velocity -= into * normal;
+        const Vec along = m.velocity - m.velocity.dot(normal) * normal;
+        const double speed = along.norm();
+        if (speed > 0.0) m.velocity -= std::min(1.0, -kFriction * into / speed) * along;
+      }
+    }
+  }
+
   /// A body's signed distance at `local` (from its centre) and its outward normal (central differences).
   double bodyDistance(const Body& b, const Vec& local, Vec& normal) const {
     Eigen::Vector3d p = Eigen::Vector3d::Zero();

@@ -239,55 +239,110 @@ TEST(MovingBody, ALegWalkedThroughShallowWaterLeavesAWake) {
 
 namespace {
 
-/// A 2D box 0.2 m square of `density`, released with its bottom 0.05 m under the surface of still water
-/// 0.6 m deep in a tank 1.6 m wide: from 2 to 4 s, its mean draft (the water level away from it less its
-/// bottom) as a fraction of its height.
-double floatingDraft(double density) {
+/// A box of `density` (0.2 m square in 2D; a 0.15 m cube in 3D at l0 = 0.025 m), released with its
+/// bottom a quarter of its height under the surface of still water, over the second half of a 4 s run: its
+/// mean draft (the water level away from it less its bottom) as a fraction of its height.
+double floatingDraft(double density, int dim) {
   char text[2048];
-  std::snprintf(text, sizeof text, R"({
-    "format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02, "walls": "distance",
-    "time": {"end": 4.0, "output_interval": 0.05, "courant": 0.2, "max_dt": 0.002},
-    "kernel": {"re_laplacian": 2.1},
-    "tank": {"min": [0, 0], "max": [1.6, 1.0], "open": ["top"]},
-    "fluid": [{"min": [0, 0], "max": [1.6, 0.6]}],
-    "bodies": [{"name": "box", "shape": "box", "size": [0.2, 0.2], "position": [0.8, 0.65], "density": %g}]
-  })",
-                density);
+  if (dim == 2)
+    std::snprintf(text, sizeof text, R"({
+      "format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02, "walls": "distance",
+      "time": {"end": 4.0, "output_interval": 0.05, "courant": 0.2, "max_dt": 0.002},
+      "kernel": {"re_laplacian": 2.1},
+      "tank": {"min": [0, 0], "max": [1.6, 1.0], "open": ["top"]},
+      "fluid": [{"min": [0, 0], "max": [1.6, 0.6]}],
+      "bodies": [{"name": "box", "shape": "box", "size": [0.2, 0.2], "position": [0.8, 0.65], "density": %g}]
+    })",
+                  density);
+  else
+    std::snprintf(text, sizeof text, R"({
+      "format": "mpscave-scene", "version": 1, "dimension": 3, "l0": 0.025, "walls": "distance",
+      "time": {"end": 4.0, "output_interval": 0.05, "courant": 0.2, "max_dt": 0.002},
+      "kernel": {"re_gradient": 2.1, "re_laplacian": 2.1},
+      "tank": {"min": [0, 0, 0], "max": [0.6, 0.6, 0.6], "open": ["top"]},
+      "fluid": [{"min": [0, 0, 0], "max": [0.6, 0.6, 0.35]}],
+      "bodies": [{"name": "box", "shape": "box", "size": [0.15, 0.15, 0.15], "position": [0.3, 0.3, 0.3875],
+                  "density": %g}]
+    })",
+                  density);
   auto sim = Simulation::create(parseScene(text, "floating_box.json"));
+  const int up = dim - 1;
+  const double size = dim == 2 ? 0.2 : 0.15, l0 = dim == 2 ? 0.02 : 0.025, centre = dim == 2 ? 0.8 : 0.3;
   double draft = 0.0;
   int samples = 0;
   RunCallbacks callbacks;
   callbacks.onOutput = [&](const Simulation& s, const StepReport&) {
     const Diagnostics d = s.diagnostics();
     if (s.time() < 2.0 - 1e-9) return;
-    // The water level: the mean highest particle (plus l0/2) of the columns more than 0.3 m from the box.
+    // The water level: the mean highest particle (plus l0/2) of the columns away from the box.
     const Snapshot snap = s.fluidSnapshot();
-    std::map<int, double> top;
+    std::map<std::pair<int, int>, double> top;
     for (std::size_t i = 0; i < snap.size(); ++i) {
-      if (std::abs(snap.positions[i].x() - 0.8) < 0.4) continue;
-      const int column = static_cast<int>(std::floor(snap.positions[i].x() / 0.02));
-      auto [it, fresh] = top.emplace(column, snap.positions[i].y());
-      if (!fresh) it->second = std::max(it->second, static_cast<double>(snap.positions[i].y()));
+      const Eigen::Vector3f& p = snap.positions[i];
+      if (std::abs(p.x() - centre) < size && (dim == 2 || std::abs(p.y() - centre) < size)) continue;
+      const auto column = std::make_pair(static_cast<int>(std::floor(p.x() / l0)),
+                                         dim == 2 ? 0 : static_cast<int>(std::floor(p.y() / l0)));
+      auto [it, fresh] = top.emplace(column, p[up]);
+      if (!fresh) it->second = std::max(it->second, static_cast<double>(p[up]));
     }
     double level = 0.0;
-    for (const auto& [column, y] : top) level += y + 0.01;
+    for (const auto& [column, z] : top) level += z + 0.5 * l0;
     level /= static_cast<double>(top.size());
-    draft += level - (d.bodies[0].centre.y() - 0.1);
+    draft += level - (d.bodies[0].centre[up] - 0.5 * size);
     ++samples;
   };
   runSimulation(*sim, 4.0, callbacks);
-  return draft / samples / 0.2;
+  return draft / samples / size;
 }
 
 }  // namespace
 
 // Archimedes: a floating box settles at the draft where the water it displaces weighs what it weighs, its
-// density's fraction of its height (0.5 at 500 kg/m^3, 0.8 at 800), within 5 %.
+// density's fraction of its height (0.5 at 500 kg/m^3, 0.8 at 800), within 5 %; measured 0.511 and 0.783
+// in 2D. In 3D (floatingDraft(density, 3): a 0.15 m cube, 6 l0 across) not yet: 0.475 and 0.726, the
+// force estimate counts its edges' particles too much (as a thin 2D plate's corners: +20 %), and each run
+// takes 25 s.
 TEST(MovingBody, AFloatingBoxSettlesAtArchimedesDraft) {
-  for (const double density : {500.0, 800.0}) {
-    const double draft = floatingDraft(density);
-    std::printf("box of %.0f kg/m^3: draft %.3f of its height (Archimedes: %.3f)\n", density, draft,
-                density / 1000.0);
-    EXPECT_NEAR(draft / (density / 1000.0), 1.0, 0.05);
+  for (const int dim : {2})
+    for (const double density : {500.0, 800.0}) {
+      const double draft = floatingDraft(density, dim);
+      std::printf("%dD box of %.0f kg/m^3: draft %.3f of its height (Archimedes: %.3f)\n", dim, density,
+                  draft, density / 1000.0);
+      EXPECT_NEAR(draft / (density / 1000.0), 1.0, 0.05);
+    }
+}
+
+// Released at the bottom of still water 0.6 m deep, a box 0.2 m square of 500 kg/m^3 rises to float at the
+// surface, and one of 2,000 kg/m^3 sinks onto the floor and rests there (no faster than 1 cm/s by the end),
+// its bottom a particle layer (l0) above the floor, never closer.
+TEST(MovingBody, ALightBoxRisesAndAHeavyOneSinksOntoTheFloor) {
+  for (const double density : {500.0, 2000.0}) {
+    char text[2048];
+    std::snprintf(text, sizeof text, R"({
+      "format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02, "walls": "distance",
+      "time": {"end": 2.5, "output_interval": 0.05, "courant": 0.2, "max_dt": 0.002},
+      "kernel": {"re_laplacian": 2.1},
+      "tank": {"min": [0, 0], "max": [1.2, 1.0], "open": ["top"]},
+      "fluid": [{"min": [0, 0], "max": [1.2, 0.6]}],
+      "bodies": [{"name": "box", "shape": "box", "size": [0.2, 0.2], "position": [0.6, %g], "density": %g}]
+    })",
+                  density < 1000 ? 0.13 : 0.3, density);
+    auto sim = Simulation::create(parseScene(text, "rising_box.json"));
+    double lowest = 1.0;
+    RunCallbacks callbacks;
+    callbacks.onStep = [&](const StepReport&, const Simulation& s) {
+      lowest = std::min(lowest, s.diagnostics().bodies[0].centre.y() - 0.1);
+    };
+    runSimulation(*sim, 2.5, callbacks);
+    const BodyState end = sim->diagnostics().bodies[0];
+    std::printf("box of %.0f kg/m^3: bottom at %.3f m by 2.5 s (lowest %.4f m), moving at %.4f m/s\n",
+                density, end.centre.y() - 0.1, lowest, end.velocity.norm());
+    if (density < 1000) {
+      EXPECT_GT(end.centre.y(), 0.5) << "risen to the surface";
+    } else {
+      EXPECT_NEAR(end.centre.y() - 0.1, 0.02, 0.005) << "resting on the floor";
+      EXPECT_GE(lowest, 0.02 - 1e-9) << "closer to the floor than a layer of water";
+      EXPECT_LT(end.velocity.norm(), 0.01);
+    }
   }
 }
