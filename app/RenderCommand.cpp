@@ -308,8 +308,10 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, vr::Display d
     }
     if (!bodies.empty()) {
       movedBodies = bodyMeshes;
+      const std::vector<Eigen::Vector3d> simulated = water->shownBodyCentres();
       for (std::size_t b = 0; b < bodies.size(); ++b) {
-        const Eigen::Vector3f centre = bodies[b].centreAt(waterTime).cast<float>();
+        const Eigen::Vector3f centre =
+            (b < simulated.size() ? simulated[b] : bodies[b].centreAt(waterTime)).cast<float>();
         for (auto& p : movedBodies[b].mesh.positions) p += centre;
       }
       renderer.setMovingMeshes(movedBodies);

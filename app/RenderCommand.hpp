@@ -69,6 +69,9 @@ class WaterFrames {
   virtual std::optional<render::TriangleMesh> newest() { return std::nullopt; }
   /// Live: the simulated time of the mesh newest() returned last, s.
   virtual double newestTime() const { return 0.0; }
+  /// The bodies' centres (m) where the simulation had them with the mesh returned last (mesh() or
+  /// newest()), floating ones included; empty where the source keeps none (a cache: paths are used).
+  virtual std::vector<Eigen::Vector3d> shownBodyCentres() const { return {}; }
   /// Live: nothing more will come.
   virtual bool ended() const { return false; }
   /// Live sources: hold the simulation (true) or let it go on (false); the clock skips the pause.

@@ -30,6 +30,7 @@ double secondsSince(Clock::time_point t) { return std::chrono::duration<double>(
 
 struct Meshed {
   render::TriangleMesh mesh;
+  std::vector<Eigen::Vector3d> bodyCentres;  ///< of the snapshot it was made from
   double time = 0.0;
   std::uint64_t version = 0;  ///< which snapshot it was made from (1, 2, ...)
 };
@@ -99,6 +100,10 @@ class Pipeline final : public WaterFrames {
     std::lock_guard<std::mutex> lock(mutex_);
     return shownTime_;
   }
+  std::vector<Eigen::Vector3d> shownBodyCentres() const override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return shownBodies_;
+  }
   bool live() const override { return !lockStep_; }
 
   /// Lock step: the mesh of frame k (waits for it).
@@ -110,6 +115,7 @@ class Pipeline final : public WaterFrames {
     if (failure_) std::rethrow_exception(failure_);
     if (meshes_.size() <= k - meshBase_) throw std::runtime_error("the simulation ended before frame " + std::to_string(k));
     render::TriangleMesh m = std::move(meshes_[k - meshBase_].mesh);
+    shownBodies_ = meshes_[k - meshBase_].bodyCentres;
     // Frames before k are not asked for again.
     while (meshBase_ < k + 1 && !meshes_.empty()) {
       meshes_.pop_front();
@@ -125,6 +131,7 @@ class Pipeline final : public WaterFrames {
     if (!latestMesh_ || latestMesh_->version == shownVersion_) return std::nullopt;
     shownVersion_ = latestMesh_->version;
     shownTime_ = latestMesh_->time;
+    shownBodies_ = latestMesh_->bodyCentres;
     return latestMesh_->mesh;
   }
   bool ended() const override {
@@ -252,6 +259,7 @@ class Pipeline final : public WaterFrames {
         const auto t0 = Clock::now();
         Meshed m;
         m.mesh = surface_.reconstruct(*snap)->mesh;
+        m.bodyCentres = snap->bodyCentres;
         m.time = snap->time;
         m.version = seen;
         std::lock_guard<std::mutex> lock(mutex_);
@@ -298,6 +306,7 @@ class Pipeline final : public WaterFrames {
   std::shared_ptr<const sim::Snapshot> latestSnapshot_;
   std::optional<Meshed> latestMesh_;
   double shownTime_ = 0.0;  // of the mesh newest() returned last
+  std::vector<Eigen::Vector3d> shownBodies_;  // the bodies' centres with the mesh returned last
   std::uint64_t shownVersion_ = 0;
   std::uint64_t published_ = 0, skipped_ = 0, steps_ = 0, surfaces_ = 0;
   double simTime_ = 0.0, surfaceMs_ = 0.0, pacedSeconds_ = 0.0;
