@@ -299,19 +299,13 @@ TEST(SceneGeometry, RenderWithASceneDrawsItsSolids) {
   EXPECT_GT(c.differingFraction, 0.05) << "the obstacle and the tank's floor are not drawn";
 }
 
-// dam_break_3d at t = 0.05 s through cave4 with the default head, the floor wall's left eye (the channel
-// lies on the floor screen, 0.6 m in front of the viewer's feet): golden image
-// tests/app/golden/dam_break_3d_cave4.png (tolerance 8 per channel, at most 1 % of pixels off: the water
-// surface is rebuilt from a simulation, whose last bits may differ with the thread count).
-// MPSCAVE_UPDATE_GOLDENS=1 rewrites it (scripts/update-goldens).
-TEST(SceneGolden, DamBreak3dOnCave4) {
-  const fs::path out = scratch("golden_cave4");
-  const test::Result r = test::run("run " + asset("scenes/dam_break_3d.json") + " --display " +
-                                    asset("displays/cave4.json") +
-                                    " --offscreen --frames 2 --fps 20 --pixel-scale 0.6 --threads 2 --out " + out.string());
-  ASSERT_EQ(r.code, 0) << r.output;
-  const render::Image image = render::readPng((out / "floor_left_00001.png").string());
-  const std::string golden = std::string(MPSCAVE_APP_GOLDEN_DIR) + "/dam_break_3d_cave4.png";
+namespace {
+
+/// Compares `image` with tests/app/golden/NAME.png (8 levels in at most 1 % of the pixels), or rewrites
+/// the golden with MPSCAVE_UPDATE_GOLDENS=1; a mismatch writes NAME.rendered.png and NAME.difference.png
+/// into the working folder.
+void expectGolden(const render::Image& image, const std::string& name) {
+  const std::string golden = std::string(MPSCAVE_APP_GOLDEN_DIR) + "/" + name + ".png";
   if (const char* update = std::getenv("MPSCAVE_UPDATE_GOLDENS"); update && std::string(update) == "1") {
     render::writePng(image, golden);
     std::printf("rewrote %s\n", golden.c_str());
@@ -321,13 +315,30 @@ TEST(SceneGolden, DamBreak3dOnCave4) {
   const render::ImageComparison c = render::compareImages(image, render::readPng(golden), 8);
   ASSERT_TRUE(c.sameSize) << "size differs from the golden";
   if (c.differingFraction > 0.01) {
-    const std::string stem = fs::current_path().string() + "/dam_break_3d_cave4";
+    const std::string stem = fs::current_path().string() + "/" + name;
     render::writePng(image, stem + ".rendered.png");
     render::writePng(c.difference, stem + ".difference.png");
     ADD_FAILURE() << c.differing << " pixels (" << 100.0 * c.differingFraction
                   << " %) differ by more than 8, largest " << c.maxDifference << "; wrote " << stem
                   << ".rendered.png and .difference.png";
   }
+}
+
+}  // namespace
+
+// dam_break_3d at t = 0.05 s through cave4 with the default head, the floor wall's left eye (the channel
+// lies on the floor screen, 0.6 m in front of the viewer's feet): golden image
+// tests/app/golden/dam_break_3d_cave4.png (tolerance 8 per channel, at most 1 % of pixels off: the water
+// surface is rebuilt from a simulation, whose last bits may differ with the thread count).
+// MPSCAVE_UPDATE_GOLDENS=1 rewrites it (scripts/update-goldens).
+TEST(SceneGolden, DamBreak3dOnCave4) {
+  const fs::path out = scratch("golden_cave4");
+  const test::Result r =
+      test::run("run " + asset("scenes/dam_break_3d.json") + " --display " + asset("displays/cave4.json") +
+                " --offscreen --frames 2 --fps 20 --pixel-scale 0.6 --threads 2 --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const render::Image image = render::readPng((out / "floor_left_00001.png").string());
+  expectGolden(image, "dam_break_3d_cave4");
   // Not blank (a black or uniform frame would also match a bad golden): the luminance varies.
   double sum = 0.0, sum2 = 0.0;
   const std::size_t pixels = static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
@@ -387,15 +398,5 @@ TEST(SceneGolden, FloodRoomDoorFrameHasNoStripes) {
   std::printf("the jamb's inner face: mean luminance %.1f, spread %.2f over %d pixels\n", mean, spread,
               count);
   EXPECT_LT(spread, 3.0);
-  const std::string golden = std::string(MPSCAVE_APP_GOLDEN_DIR) + "/flood_room_door.png";
-  if (const char* update = std::getenv("MPSCAVE_UPDATE_GOLDENS"); update && std::string(update) == "1") {
-    render::writePng(image, golden);
-    std::printf("rewrote %s\n", golden.c_str());
-    return;
-  }
-  ASSERT_TRUE(fs::exists(golden)) << golden << " is missing; scripts/update-goldens makes it";
-  const render::ImageComparison c = render::compareImages(image, render::readPng(golden), 8);
-  ASSERT_TRUE(c.sameSize) << "size differs from the golden";
-  EXPECT_LE(c.differingFraction, 0.01)
-      << c.differing << " pixels differ by more than 8, largest " << c.maxDifference;
+  expectGolden(image, "flood_room_door");
 }
