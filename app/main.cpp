@@ -8,6 +8,7 @@
 #include <new>
 
 #include "CacheCommands.hpp"
+#include "DoctorCommand.hpp"
 #include "Interrupt.hpp"
 #include "RenderCommand.hpp"
 #include "RunCommand.hpp"
@@ -182,6 +183,10 @@ int main(int argc, char** argv) {
   addDisplayOptions(pl, play.render);
 
   CLI::App* params = app.add_subcommand("scene-params", "Print the scene file parameter table (Markdown)");
+  CLI::App* doctor = app.add_subcommand(
+      "doctor",
+      "Check what this machine can run: off-screen rendering (EGL), windows (X), OpenXR, the DTrack port");
+  app.set_version_flag("--version", mpscave::app::versionText());
 
   try {
     app.parse(argc, argv);
@@ -215,6 +220,7 @@ int main(int argc, char** argv) {
     }
     if (*disp) return mpscave::app::runDisplayCommand(displayOptions);
     if (*track) return ended(mpscave::app::runTrackingCommand(trackingOptions));
+    if (*doctor) return mpscave::app::runDoctorCommand();
     if (*params) {
       std::fputs(mpscave::sim::sceneParameterTable().c_str(), stdout);
       return 0;

@@ -55,6 +55,16 @@ class CurrentContext {
 
 }  // namespace
 
+bool Window::available(std::string& why) {
+  try {
+    initialiseGlfw();
+    return true;
+  } catch (const GraphicsUnavailable& e) {
+    why = e.what();
+    return false;
+  }
+}
+
 struct Window::Impl {
   GLFWwindow* window = nullptr;
   GLuint texture = 0, framebuffer = 0;

@@ -648,3 +648,24 @@ TEST_F(SimulateCommand, TheDemosFloodEndsKneeDeepInTheRoom) {
               reader.time(last), inRoom, depth);
   EXPECT_GE(depth, 0.4);
 }
+
+// `mpscave --version` names the version, the commit and the build type; `mpscave doctor` says what works
+// here: it exits 0 and names llvmpipe as the renderer on this machine (no GPU), and with EGL hidden (no
+// glvnd vendor library) it says off-screen rendering does not work and exits 3.
+TEST_F(SimulateCommand, VersionAndDoctorSayWhatThisMachineCanRun) {
+  Result r = run("--version");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("mpscave 0.1.0 (commit "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" build)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("OpenXR: "), std::string::npos) << r.output;
+  r = run("doctor", "env -u DISPLAY");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("EGL        ok"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("llvmpipe"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("windows    no"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("DTrack"), std::string::npos) << r.output;
+  r = run("doctor", "env -u DISPLAY __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent/egl_vendor.json");
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("EGL        no"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("no usable graphics"), std::string::npos) << r.output;
+}

@@ -37,6 +37,8 @@ class Window {
  public:
   /// Throws GraphicsUnavailable when there is no X display or no window can be made.
   static std::unique_ptr<Window> open(const WindowOptions& options);
+  /// Whether windows can be opened here (glfw reaches an X display); `why` says why not.
+  static bool available(std::string& why);
   ~Window();
   Window(const Window&) = delete;
   Window& operator=(const Window&) = delete;
