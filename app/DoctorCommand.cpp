@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "MpscaveVersion.hpp"
 #include "mpscave/render/EglContext.hpp"
