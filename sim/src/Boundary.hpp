@@ -327,13 +327,6 @@ class DistanceWallModel final : public Boundary<Dim> {
     return bodies_[k].map.at(Vec(x - bodies_[k].centre));
   }
 
-  /// The collision's distance from the solids, in l0 (a tenth: at a quarter, the still-water tests' free
-  /// surface moved 0.55 % of H instead of 0.33 %).
-  static constexpr double kCollision = 0.1;
-  /// Coulomb friction of a floating body on a static solid (wood on stone, about).
-  static constexpr double kFriction = 0.5;
-
- private:
   /// Points on a body's surface about its centre: a box's corners, edge middles and face centres; a sphere's
   /// or capsule's points in 16 (2D) or 26 (3D) directions from its centre or its segment's ends.
   static std::vector<Vec> surfaceProbes(const Body& b) {
@@ -377,6 +370,13 @@ class DistanceWallModel final : public Boundary<Dim> {
     return probes;
   }
 
+  /// The collision's distance from the solids, in l0 (a tenth: at a quarter, the still-water tests' free
+  /// surface moved 0.55 % of H instead of 0.33 %).
+  static constexpr double kCollision = 0.1;
+  /// Coulomb friction of a floating body on a static solid (wood on stone, about).
+  static constexpr double kFriction = 0.5;
+
+ private:
   /// A floating body's contact with the static solids (tank, obstacles, meshes): where a point of its
   /// surface comes closer to one than l0 (the layer of water a particle needs: without it, the particles
   /// caught between a sinking box and the floor were squeezed out at 15 m/s), the body is moved back out

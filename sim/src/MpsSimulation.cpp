@@ -64,6 +64,18 @@ MpsSimulation<Dim>::MpsSimulation(const Scene& scene, const std::vector<SolidSha
                            : distanceWalls() ? std::ceil(reMax_ / l0_ + 2.0) * l0_
                                              : tank->solidLayers() * l0_;
   solidBoxes_ = SolidBoxes<Dim>(tank, thickness, scene.obstacles);
+  // A body must start in the open: none of its surface points inside a static solid.
+  for (std::size_t k = 0; k < scene.bodies.size(); ++k)
+    for (const Vec& p : DistanceWallModel<Dim>::surfaceProbes(scene.bodies[k])) {
+      const Vec at = scene.bodies[k].centreAt(0.0).head<Dim>() + p;
+      Vec normal;
+      if (solidDistance(at, normal, 0.0) < 0.0) {
+        std::ostringstream m;
+        m << "the body starts inside a solid (the tank's walls, an obstacle or a mesh): its surface point ("
+          << at.transpose() << ") m is " << -solidDistance(at, normal, 0.0) << " m deep in it";
+        throw InputError(scene.file, "/bodies/" + std::to_string(k), m.str());
+      }
+    }
   boundary_->prepare(domainMin_, domainMax_, Vec(latticeOrigin_.head<Dim>() + Vec::Constant(0.5 * l0_)));
   boundary_->setTime(0.0);
   bodyForce_.assign(scene.bodies.size(), Vec::Zero());

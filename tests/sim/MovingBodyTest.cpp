@@ -147,6 +147,21 @@ TEST(MovingBody, BadBodiesAreRefusedNamingThePlace) {
   EXPECT_NE(r.find("/bodies/0/path: "), std::string::npos) << r;
   r = refusal("distance", R"({"shape": "cone", "radius": 0.1, "position": [0.5, 0.8]})");
   EXPECT_NE(r.find("/bodies/0/shape: "), std::string::npos) << r;
+  r = refusal("distance", R"({"shape": "box", "size": [0.1, 0.1], "position": [0.5, 0.8], "density": -1})");
+  EXPECT_NE(r.find("/bodies/0/density: "), std::string::npos) << r;
+  // Starting in a static solid: refused when the simulation is made (its solids are known there).
+  const Scene inWall = parseScene(R"({"format": "mpscave-scene", "version": 1, "dimension": 2, "l0": 0.02,
+      "walls": "distance", "time": {"end": 0.1}, "kernel": {"re_laplacian": 2.1},
+      "tank": {"min": [0, 0], "max": [1, 1]}, "fluid": [{"min": [0, 0], "max": [1, 0.5]}],
+      "bodies": [{"shape": "sphere", "radius": 0.05, "position": [0.98, 0.8]}]})",
+                                  "bodies.json");
+  try {
+    Simulation::create(inWall);
+    ADD_FAILURE() << "a body inside the tank's wall was taken";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.pointer(), "/bodies/0");
+    EXPECT_NE(std::string(e.what()).find("starts inside a solid"), std::string::npos) << e.what();
+  }
 }
 
 // A body's motion: linear between keyframes, held before the first and after the last; one keyframe and a
