@@ -4,8 +4,10 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <new>
+#include <string>
 
 #include "CacheCommands.hpp"
 #include "DoctorCommand.hpp"
@@ -193,6 +195,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  // MPSCAVE_PARSE_ONLY=1: the command line parsed, nothing run (scripts/check-doc-commands checks the
+  // documentation's command lines with it).
+  if (const char* only = std::getenv("MPSCAVE_PARSE_ONLY"); only && std::string(only) == "1") return 0;
   if (*sim || *ren || *rn || *bk || *pl || *track) mpscave::app::catchInterrupts();
   // A long command ended by SIGINT or SIGTERM (app/Interrupt.hpp) has closed its outputs and printed its
   // report; its exit code says it was interrupted.

@@ -39,3 +39,9 @@ if(MPSCAVE_PLOT_PYTHON EQUAL 0)
 else()
   message(STATUS "python3-matplotlib not found: the tests of scripts/plot-particles and plot-surface are not added (scripts/test installs it)")
 endif()
+
+# The command lines README.md and docs/*.md show: their subcommands and options exist, the files they name
+# exist, and a code block's lines parse (scripts/check-doc-commands).
+add_test(NAME Docs.CommandLinesParseAndNameFilesThatExist
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check-doc-commands $<TARGET_FILE:mpscave> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Docs.CommandLinesParseAndNameFilesThatExist PROPERTIES TIMEOUT ${MPSCAVE_TEST_TIMEOUT})
