@@ -287,13 +287,18 @@ int renderThroughDisplay(const Content& c, const RenderOptions& o, vr::Display d
         shownWater = shownWater + 1;
         waterTime = water->newestTime();
       } else if (water->ended()) {
-        break;
+        if (!o.loop) break;
+        water->restart();  // the scene from t = 0; windows, session and tracker stay
       }
     } else if (water) {  // which water frame: lock-step off-screen, the clock's in a window
       std::size_t k = 0;
       if (!o.window) {
-        if (static_cast<std::size_t>(frame) >= water->count()) break;
-        k = static_cast<std::size_t>(frame);
+        if (static_cast<std::size_t>(frame) >= water->count() && !o.loop) break;
+        k = static_cast<std::size_t>(frame) % water->count();
+        if (k == 0 && frame > 0) {  // looping: the scene again from its start
+          water->restart();
+          shownWater = static_cast<std::size_t>(-1);
+        }
         t = water->time(k) - water->time(0);
       } else {
         const double at = water->time(0) + speed * t;

@@ -45,6 +45,9 @@ struct RenderOptions {
   std::optional<double> eyeSeparation;  ///< m
   double pixelScale = 1.0;              ///< scale every screen's pixel size (quick checks)
   bool window = false;                  ///< show each screen in a desktop window (X display); --out optional
+  /// A live source's scene starts again from t = 0 at its end (windows, session and tracker stay open);
+  /// off-screen, frame k shows frame k modulo the scene's frames, the scene restarted at each wrap.
+  bool loop = false;
 };
 
 /// Water that changes from frame to frame while a display is rendered (`mpscave play`: a baked cache).

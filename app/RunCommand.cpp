@@ -332,7 +332,9 @@ int runRunCommand(const RunOptions& o) {
   const double interval = 1.0 / r.fps;
   const std::size_t inScene = static_cast<std::size_t>(scene.endTime / interval + 1e-9) + 1;  // t = 0 .. end
   const std::size_t frames = r.frames > 0 ? std::min(static_cast<std::size_t>(r.frames), inScene) : inScene;
-  if (o.offscreen) r.frames = static_cast<int>(frames);
+  if (o.offscreen && r.loop && r.frames <= 0)
+    throw std::invalid_argument("--loop off-screen needs --frames N (it would never end)");
+  if (o.offscreen && !r.loop) r.frames = static_cast<int>(frames);
   Pipeline pipeline(scene, loadSceneGeometry(scene), o.offscreen, interval, frames);
   try {
     const int code = renderWaterFrames(r, pipeline, 1.0);

@@ -164,6 +164,9 @@ int main(int argc, char** argv) {
   rn->add_option("--threads", runOptions.threads, "Worker threads")->check(kPositive);
   rn->add_option("--samples", runOptions.render.samples, "MSAA samples")->check(CLI::Range(1, 16));
   rn->add_flag("--quiet", runOptions.render.quiet, "No summary lines");
+  rn->add_flag("--loop", runOptions.render.loop,
+               "At the scene's end start it again from t = 0, windows, session and tracker kept open (for "
+               "installations); off-screen it needs --frames");
   addDisplayOptions(rn, runOptions.render);
 
   mpscave::app::BakeOptions bake;

@@ -669,3 +669,31 @@ TEST_F(SimulateCommand, VersionAndDoctorSayWhatThisMachineCanRun) {
   EXPECT_NE(r.output.find("EGL        no"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("no usable graphics"), std::string::npos) << r.output;
 }
+
+// `run --loop` (issue 42, one item): at the scene's end it starts again from t = 0 with the display kept.
+// Off-screen, frame k shows the scene's frame k modulo its frames: the tiny scene's 3 frames (t = 0, 0.025,
+// 0.05) over 7 frames are 3 loops, whose first frames are byte for byte the first loop's, with 2 restarts
+// reported. Off-screen without --frames it would never end: refused (exit 2).
+TEST_F(SimulateCommand, RunLoopsTheSceneFromItsStart) {
+  const std::string scene = writeScene(kTiny);
+  const std::string cave = std::string(MPSCAVE_ASSETS) + "/displays/cave4.json";
+  const fs::path out = dir_ / "loop";
+  Result r = run("run " + scene + " --display " + cave +
+                 " --offscreen --loop --frames 7 --fps 40 --pixel-scale 0.05 --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto bytes = [](const fs::path& p) {
+    std::stringstream s;
+    s << std::ifstream(p, std::ios::binary).rdbuf();
+    return s.str();
+  };
+  ASSERT_TRUE(fs::exists(out / "front_left_00006.png"));
+  EXPECT_FALSE(fs::exists(out / "front_left_00007.png"));
+  const std::string first = bytes(out / "front_left_00000.png");
+  EXPECT_TRUE(first == bytes(out / "front_left_00003.png")) << "the second loop's first frame differs";
+  EXPECT_TRUE(first == bytes(out / "front_left_00006.png")) << "the third loop's first frame differs";
+  EXPECT_FALSE(first == bytes(out / "front_left_00002.png")) << "the water did not move";
+  EXPECT_EQ(jsonCount(readText(out / "summary.json"), "restarts"), 2) << r.output;
+  r = run("run " + scene + " --display " + cave + " --offscreen --loop --out " + (dir_ / "never").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--loop off-screen needs --frames"), std::string::npos) << r.output;
+}
