@@ -487,8 +487,12 @@ int renderThroughOpenXr(const Content& c, const RenderOptions& o, const vr::Disp
       if (auto m = water->newest()) {
         renderer.setWater(*m);
       } else if (water->ended() && !exitAsked) {
-        xr.requestExit();
-        exitAsked = true;
+        if (o.loop) {
+          water->restart();  // the scene again; the session stays
+        } else {
+          xr.requestExit();
+          exitAsked = true;
+        }
       }
     } else if (water) {  // a baked cache: its frame at the wall clock times --speed
       const double at = water->time(0) + speed * msSince(started) / 1000.0;
