@@ -72,8 +72,9 @@ class Boundary {
   /// Floating bodies: their velocity from the water's force on each (forces[k], N or N/m, for every
   /// body) and gravity over dt, and their position at the step's end from it.
   virtual void pushFloating(const std::vector<Vec>& forces, double dt) = 0;
-  /// Body k's centre now, m (0 for particle walls, which have none).
+  /// Body k's centre and velocity now, m and m/s (0 for particle walls, which have none).
   virtual Vec bodyCentre(std::size_t k) const = 0;
+  virtual Vec bodyVelocity(std::size_t k) const = 0;
   /// The fastest solid's speed at the time set, m/s (the time step's Courant condition).
   virtual double fastestSolid() const = 0;
   /// A fluid particle found inside a moving solid or closer to it than `margin` (m) is put back on the
@@ -119,6 +120,7 @@ class ParticleWalls final : public Boundary<Dim> {
   void moveFloating(double) override {}
   void pushFloating(const std::vector<Vec>&, double) override {}
   Vec bodyCentre(std::size_t) const override { return Vec::Zero(); }
+  Vec bodyVelocity(std::size_t) const override { return Vec::Zero(); }
   double fastestSolid() const override { return 0.0; }
   void keepOutOfMovingSolids(Vec&, Vec&, double, double) const override {}
   Vec collision(const Vec&, const Vec&, double) const override { return Vec::Zero(); }
@@ -183,6 +185,7 @@ class DistanceWallModel final : public Boundary<Dim> {
   WallTerms<Dim> termsAt(const Vec& x) const override {
     WallTerms<Dim> t = walls_.empty() ? WallTerms<Dim>{} : walls_.at(x);
     for (const MovingBody& m : bodies_) {
+      if (beyond(m, x, reMax())) continue;
       const WallTerms<Dim> b = m.map.at(Vec(x - m.centre));
       if (!b.near) continue;
       if (!t.near || b.distance < t.distance) {
@@ -274,6 +277,7 @@ class DistanceWallModel final : public Boundary<Dim> {
     }
   }
   Vec bodyCentre(std::size_t k) const override { return bodies_[k].centre; }
+  Vec bodyVelocity(std::size_t k) const override { return bodies_[k].velocity; }
   double fastestSolid() const override {
     double v = 0.0;
     for (const MovingBody& m : bodies_) v = std::max(v, m.velocity.norm());
@@ -294,7 +298,7 @@ class DistanceWallModel final : public Boundary<Dim> {
       if (into < 0.0) dv = -(1.0 + e) * into * normal;
     }
     for (const MovingBody& m : bodies_) {
-      if (!(bodyDistance(m.body, Vec(x - m.centre), normal) < reach)) continue;
+      if (beyond(m, x, reach) || !(bodyDistance(m.body, Vec(x - m.centre), normal) < reach)) continue;
       const double into = (v + dv - m.velocity).dot(normal);
       if (into < 0.0) dv -= (1.0 + e) * into * normal;
     }
@@ -303,6 +307,7 @@ class DistanceWallModel final : public Boundary<Dim> {
 
   void keepOutOfMovingSolids(Vec& x, Vec& v, double margin, double e) const override {
     for (const MovingBody& m : bodies_) {
+      if (beyond(m, x, margin)) continue;
       Vec normal;
       const double past = margin - bodyDistance(m.body, Vec(x - m.centre), normal);
       if (!(past > 0.0) || normal.isZero()) continue;
@@ -324,6 +329,7 @@ class DistanceWallModel final : public Boundary<Dim> {
   const std::vector<MovingBody>& bodies() const { return bodies_; }
   /// Body k's own terms at x (none beyond its reach).
   WallTerms<Dim> bodyTermsAt(std::size_t k, const Vec& x) const {
+    if (beyond(bodies_[k], x, reMax())) return {};
     return bodies_[k].map.at(Vec(x - bodies_[k].centre));
   }
 
@@ -408,6 +414,14 @@ class DistanceWallModel final : public Boundary<Dim> {
         if (speed > 0.0) m.velocity -= std::min(1.0, -kFriction * into / speed) * along;
       }
     }
+  }
+
+  double reMax() const { return std::max(this->reGrad_, reLap_); }
+  /// x lies further than `margin` from body m's bounding sphere: nothing of it reaches x (its distance and
+  /// normal, seven evaluations of its shape, are not asked for every fluid particle).
+  static bool beyond(const MovingBody& m, const Vec& x, double margin) {
+    const double r = m.body.halfExtent(Dim).template head<Dim>().norm() + margin;
+    return (x - m.centre).squaredNorm() > r * r;
   }
 
   /// A body's signed distance at `local` (from its centre) and its outward normal (central differences).

@@ -337,10 +337,7 @@ Diagnostics MpsSimulation<Dim>::diagnostics() const {
     BodyState b;
     b.name = scene_.bodies[k].name;
     b.centre.head<Dim>() = boundary_->bodyCentre(k);
-    b.velocity = scene_.bodies[k].velocityAt(time_);
-    if (scene_.bodies[k].floating())
-      b.velocity.head<Dim>() =
-          static_cast<const DistanceWallModel<Dim>*>(boundary_.get())->bodies()[k].velocity;
+    b.velocity.head<Dim>() = boundary_->bodyVelocity(k);
     b.force.head<Dim>() = bodyForce_[k];
     d.bodies.push_back(b);
   }

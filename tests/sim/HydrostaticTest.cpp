@@ -393,13 +393,7 @@ InclinedWall stillWaterAtAnInclinedWall(double degrees) {
   const double theta = degrees * M_PI / 180.0, x0 = 0.3, l0 = scene.l0, depth = 0.5;
   const double rhoG = scene.rho0 * -scene.gravity[1];
   const Eigen::Vector3d normal(-std::sin(theta), std::cos(theta), 0.0);  // into the water
-  SolidShape slope;
-  slope.name = "slope";
-  slope.bounds = scene.domain;
-  slope.distance = [=](const Eigen::Vector3d& p) { return normal.dot(p - Eigen::Vector3d(x0, 0, 0)); };
-  SolidMesh mesh;
-  mesh.name = "slope";
-  scene.meshes.push_back(mesh);
+  const SolidShape slope = test::halfPlaneSolid(scene, normal, Eigen::Vector3d(x0, 0, 0));
   auto sim = Simulation::create(scene, {slope});
   const int columns = static_cast<int>(std::round(x0 / l0));
   std::vector<double> ratio(static_cast<std::size_t>(columns), 0.0);

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <tuple>
 
+#include "SimTestSupport.hpp"
 #include "mpscave/sim/Run.hpp"
 #include "mpscave/sim/Scene.hpp"
 #include "mpscave/sim/Simulation.hpp"
@@ -38,13 +39,7 @@ RunOff runOff(WallModel walls, WallPressure pressure) {
   const double theta = 30.0 * M_PI / 180.0;
   const Eigen::Vector3d normal(std::sin(theta), std::cos(theta), 0.0);  // into the water
   const Eigen::Vector3d top(0.0, 0.4, 0.0);
-  SolidShape slope;
-  slope.name = "slope";
-  slope.bounds = scene.domain;
-  slope.distance = [=](const Eigen::Vector3d& p) { return normal.dot(p - top); };
-  SolidMesh mesh;
-  mesh.name = "slope";
-  scene.meshes.push_back(mesh);
+  const SolidShape slope = test::halfPlaneSolid(scene, normal, top);
   auto sim = Simulation::create(scene, {slope});
   RunOff r;
   RunCallbacks callbacks;

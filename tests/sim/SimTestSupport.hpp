@@ -10,8 +10,23 @@
 #include <vector>
 
 #include "mpscave/sim/Scene.hpp"
+#include "mpscave/sim/Simulation.hpp"
 
 namespace mpscave::sim::test {
+
+/// A half-plane solid across the scene's domain: solid where normal.(p - point) < 0 (`normal` points into
+/// the water, unit), as the scene's one mesh (the shape Simulation::create takes for it; a placeholder mesh
+/// is added to the scene).
+inline SolidShape halfPlaneSolid(Scene& scene, const Eigen::Vector3d& normal, const Eigen::Vector3d& point) {
+  SolidShape shape;
+  shape.name = "slope";
+  shape.bounds = scene.domain;
+  shape.distance = [=](const Eigen::Vector3d& p) { return normal.dot(p - point); };
+  SolidMesh mesh;
+  mesh.name = shape.name;
+  scene.meshes.push_back(mesh);
+  return shape;
+}
 
 inline std::string assetPath(const std::string& relative) {
   return std::string(MPSCAVE_ASSETS) + "/" + relative;
