@@ -7,7 +7,7 @@
 // Speed: ms per reconstruction split into rasterise / filter / mesh, triangles, active voxels, particles
 // per second per core, peak memory. Quality (--quality): for candidate settings, the lattice ball's volume
 // and radius errors and the still slab's flatness, with the time for a 50,000-particle tank, which is how
-// the defaults were chosen (README "Water surface").
+// the defaults were chosen (docs/water-surface.md).
 
 #include <sys/resource.h>
 #include <tbb/global_control.h>

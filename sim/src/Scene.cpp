@@ -228,7 +228,7 @@ const std::vector<Section>& schema() {
       {"/water_surface",
        "Surface reconstruction for display and mesh output (render layer; the simulation ignores it). "
        "Lengths "
-       "in units of `lengths`; null = the method's measured default (README, Water surface).",
+       "in units of `lengths`; null = the method's measured default (docs/water-surface.md).",
        {
            {"method",
             Kind::Word,

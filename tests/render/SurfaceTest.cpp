@@ -90,7 +90,7 @@ INSTANTIATE_TEST_SUITE_P(Methods, BallTest,
 
 // The union of spheres, with the radius that closes the lattice's gaps (0.9 l0), is closed and outward
 // too, but stands further out than the particles' volume: its known overestimate, measured here so that
-// the README's figure stays true.
+// the figure in docs/water-surface.md stays true.
 TEST(Surface, SpheresBallIsClosedAndOverestimatesAsDocumented) {
   const double l0 = 0.01, radius = 12 * l0;
   const sim::Snapshot snap = latticeBall(l0, radius, Eigen::Vector3d::Zero());

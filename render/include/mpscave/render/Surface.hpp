@@ -45,7 +45,7 @@ struct SurfaceSettings {
   double adaptivity = 0.0;     ///< volumeToMesh adaptivity, 0 (uniform) to 1
   double slabThickness = 0.1;  ///< m; 2D snapshots are extruded to a slab |z| <= thickness / 2
 
-  /// The measured defaults of a method (README "Water surface"): smooth is the default method.
+  /// The measured defaults of a method (docs/water-surface.md): smooth is the default method.
   static SurfaceSettings forMethod(SurfaceMethod method);
 
   /// Lengths in metres for a snapshot of spacing l0.
